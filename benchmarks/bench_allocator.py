@@ -25,8 +25,12 @@ from collections import Counter
 import numpy as np
 from scipy.optimize import lsq_linear
 
-from coordland.controllers.allocator import AllocatorConfig, PitchAllocator, solve_box_wls
-from coordland.controllers.effectiveness import pitch_effectiveness
+from coordland.controllers.allocation.allocator import (
+    AllocatorConfig,
+    PitchAllocator,
+    solve_box_wls,
+)
+from coordland.controllers.allocation.effectiveness import pitch_effectiveness
 
 DT_S = 0.025  # 40 Hz controller step
 # Ce500-like reference geometry (shared/notes/aircraft-and-controllers.md): S = 24.2 m^2,

@@ -21,9 +21,9 @@ from pathlib import Path
 
 import numpy as np
 
-from coordland.controllers.fuzzy import DEFAULT_SPEC_PATH, MamdaniEngine
-from coordland.controllers.fuzzy_export import evaluate_fuzzylite, to_fuzzylite
-from coordland.controllers.fuzzy_spec import INPUT_NAMES, FuzzySpec
+from coordland.controllers.fuzzy.engine import DEFAULT_SPEC_PATH, MamdaniEngine
+from coordland.controllers.fuzzy.export import evaluate_fuzzylite, to_fuzzylite
+from coordland.controllers.fuzzy.spec import INPUT_NAMES, FuzzySpec
 from coordland.errors import InputError
 
 SCALE = np.array([6.0, 6.0, 30.0])  # universe half-widths of the default file's inputs

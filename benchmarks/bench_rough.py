@@ -9,7 +9,7 @@ From one run, prints
    forward of one sample per call (one thread, no autograd) and their ratio;
 2. ``train_lm`` on ``--samples`` samples (uniform over the fuzzy universes) of a smooth synthetic
    teacher (tanh/sin of the three inputs, outputs of tens of degrees) or, with ``--teacher
-   fuzzy``, of the Mamdani teacher of controllers/fuzzy.py with its default spec: wall time, epochs, seconds per epoch, Jacobian samples,
+   fuzzy``, of the Mamdani teacher of controllers/fuzzy/engine.py with its default spec: wall time, epochs, seconds per epoch, Jacobian samples,
    stop reason and the held-out RMS per output as a percentage of its range;
 3. ``MimeticLearner.step`` microseconds per step (window 200, update every 20 steps, 2 LM
    iterations per update) over 60 s of a 40 Hz smooth trajectory of the synthetic teacher:
@@ -26,9 +26,9 @@ import time
 import numpy as np
 import torch
 
-from coordland.controllers.mimetic import MimeticLearner
-from coordland.controllers.rough_nn import RoughNetConfig, init_raw, net_from_raw
-from coordland.controllers.rough_train import (
+from coordland.controllers.rmnc.mimetic import MimeticLearner
+from coordland.controllers.rmnc.network import RoughNetConfig, init_raw, net_from_raw
+from coordland.controllers.rmnc.train import (
     plot_training,
     torch_forward,
     torch_unflatten,
@@ -92,7 +92,7 @@ def main() -> None:
     # 2. LM training
     x = rng.uniform(-1.0, 1.0, (args.samples, 3)) * IN_SCALE
     if args.teacher == "fuzzy":
-        from coordland.controllers.fuzzy import MamdaniEngine, load_default_spec
+        from coordland.controllers.fuzzy.engine import MamdaniEngine, load_default_spec
 
         y = MamdaniEngine(load_default_spec()).evaluate(x)
     else:

@@ -29,7 +29,11 @@ def _baseline(options: ControllerOptions) -> Callable[[], Controller]:
 
 
 def _smc(options: ControllerOptions) -> Callable[[], Controller]:
-    from coordland.controllers.smc import DEFAULT_PARAMS, SlidingModeController, load_smc_params
+    from coordland.controllers.smc.controller import (
+        DEFAULT_PARAMS,
+        SlidingModeController,
+        load_smc_params,
+    )
 
     if options.weights is not None:
         raise InputError("controller 'smc' takes no --weights")
@@ -38,9 +42,9 @@ def _smc(options: ControllerOptions) -> Callable[[], Controller]:
 
 
 def _fuzzy(options: ControllerOptions) -> Callable[[], Controller]:
-    from coordland.controllers.fuzzy import DEFAULT_SPEC_PATH
-    from coordland.controllers.fuzzy_controller import FuzzyController
-    from coordland.controllers.fuzzy_spec import FuzzySpec
+    from coordland.controllers.fuzzy.controller import FuzzyController
+    from coordland.controllers.fuzzy.engine import DEFAULT_SPEC_PATH
+    from coordland.controllers.fuzzy.spec import FuzzySpec
 
     if options.weights is not None:
         raise InputError("controller 'fuzzy' takes no --weights")
@@ -49,8 +53,8 @@ def _fuzzy(options: ControllerOptions) -> Callable[[], Controller]:
 
 
 def _rmnc(options: ControllerOptions) -> Callable[[], Controller]:
-    from coordland.controllers.rmnc import DEFAULT_WEIGHTS, RmncController
-    from coordland.controllers.rough_nn import load_weights
+    from coordland.controllers.rmnc.controller import DEFAULT_WEIGHTS, RmncController
+    from coordland.controllers.rmnc.network import load_weights
 
     if options.params is not None:
         raise InputError("controller 'rmnc' takes --weights, not --params")
@@ -64,10 +68,10 @@ def _rmnc(options: ControllerOptions) -> Callable[[], Controller]:
 
 
 def _mimetic(options: ControllerOptions) -> Callable[[], Controller]:
-    from coordland.controllers.fuzzy import DEFAULT_SPEC_PATH
-    from coordland.controllers.fuzzy_spec import FuzzySpec
-    from coordland.controllers.rmnc import MimeticController, MimeticSettings
-    from coordland.controllers.rough_nn import load_weights
+    from coordland.controllers.fuzzy.engine import DEFAULT_SPEC_PATH
+    from coordland.controllers.fuzzy.spec import FuzzySpec
+    from coordland.controllers.rmnc.controller import MimeticController, MimeticSettings
+    from coordland.controllers.rmnc.network import load_weights
 
     spec = FuzzySpec.load(options.params or DEFAULT_SPEC_PATH)
     initial = load_weights(options.weights) if options.weights is not None else None

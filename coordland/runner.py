@@ -17,9 +17,13 @@ import numpy as np
 from coordland import geo
 from coordland import props as P
 from coordland import vehicle as V
-from coordland.controllers.allocator import AllocatorConfig, PitchAllocator, control_moment
+from coordland.controllers.allocation.allocator import (
+    AllocatorConfig,
+    PitchAllocator,
+    control_moment,
+)
+from coordland.controllers.allocation.effectiveness import pitch_effectiveness
 from coordland.controllers.base import Controller, Observation, PitchCommand, References
-from coordland.controllers.effectiveness import pitch_effectiveness
 from coordland.coordination import Coordinator, Guidance
 from coordland.errors import InputError
 from coordland.log.writer import RowEncoder, RunLogWriter, RunwayDrawing

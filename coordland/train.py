@@ -15,8 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from coordland.controllers.rough_nn import RoughNetConfig, save_weights
-from coordland.controllers.rough_train import TrainResult, plot_training, train_lm
+from coordland.controllers.rmnc.network import RoughNetConfig, save_weights
+from coordland.controllers.rmnc.train import TrainResult, plot_training, train_lm
 from coordland.errors import InputError
 from coordland.log.reader import read_run, read_topic
 

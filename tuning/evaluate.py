@@ -12,7 +12,7 @@ Scoring (:func:`score_metrics`), from the log alone via ``coordland.metrics``:
   objectives``). The **sum** over the team, not the mean.
 * constraints G <= 0 (paper Eq. 22, Table 2): the 30 values of ``RunMetrics.constraint_values``
   (worst vehicle; ``G = value / limit - 1``), then the touchdown criteria of
-  ``coordland.metrics_config.TouchdownCriteria`` for the worst vehicle (``TD_sink``,
+  ``coordland.metrics.config.TouchdownCriteria`` for the worst vehicle (``TD_sink``,
   ``TD_x_min``, ``TD_x_max``, ``TD_y``, each normalised the same way) and ``landed``
   (-1 when every vehicle landed, else ``FAIL_G`` times the fraction that did not).
 
@@ -151,7 +151,7 @@ class ClosedLoopEvaluator:
     #: Modules the batch's forkserver imports once, so each evaluation starts with them loaded.
     preload: ClassVar[tuple[str, ...]] = (
         "jsbsim", "pandas", "coordland.runner", "coordland.metrics", "coordland.log.reader",
-        "coordland.controllers.registry", "coordland.controllers.smc", "coordland.controllers.fuzzy",
+        "coordland.controllers.registry", "coordland.controllers.smc.controller", "coordland.controllers.fuzzy.engine",
     )  # fmt: skip
 
     @property

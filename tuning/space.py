@@ -6,7 +6,7 @@
   limits, anti-windup) are kept.
 * ``fuzzy``: every centre and width of the fuzzy spec's input and output sets, in
   ``FuzzySpec.parameter_names()`` order (paper section 3.4: "the centers of the membership
-  functions and ... the standard deviation"). Bounds: ``coordland.controllers.fuzzy_spec.
+  functions and ... the standard deviation"). Bounds: ``coordland.controllers.fuzzy.spec.
   default_bounds`` of the base spec unless a bounds file is given; that rule keeps the centres
   ordered for any vector in the box (each centre moves at most 0.45 of the gap to each
   neighbour) and each width in 0.1 to 1.5 times its variable's mean set spacing.
@@ -67,11 +67,11 @@ def file_sha256(path: Path) -> str:
 
 def default_base_params(controller: str) -> Path:
     if controller == "smc":
-        from coordland.controllers.smc import DEFAULT_PARAMS
+        from coordland.controllers.smc.controller import DEFAULT_PARAMS
 
         return Path(DEFAULT_PARAMS)
     if controller == "fuzzy":
-        from coordland.controllers.fuzzy import DEFAULT_SPEC_PATH
+        from coordland.controllers.fuzzy.engine import DEFAULT_SPEC_PATH
 
         return Path(DEFAULT_SPEC_PATH)
     raise InputError(f"controller {controller!r}: cannot be tuned; valid: fuzzy, smc")
@@ -83,7 +83,7 @@ def parameter_space(
     """The space of ``controller``; InputError for a bad base file or bounds file."""
     base = Path(base_params) if base_params is not None else default_base_params(controller)
     if controller == "smc":
-        from coordland.controllers.smc import SmcParams, load_smc_params
+        from coordland.controllers.smc.controller import SmcParams, load_smc_params
 
         names = SmcParams.NINE
         default = np.array(load_smc_params(base).vector(), dtype=np.float64)
@@ -92,7 +92,7 @@ def parameter_space(
         lower, upper = load_bounds(path, controller, names, positive)
         source = str(path)
     elif controller == "fuzzy":
-        from coordland.controllers.fuzzy_spec import FuzzySpec, default_bounds
+        from coordland.controllers.fuzzy.spec import FuzzySpec, default_bounds
 
         spec = FuzzySpec.load(base)
         names = spec.parameter_names()
@@ -116,14 +116,14 @@ def write_parameter_file(
     """Write the parameter file of vector ``x`` (InputError if the controller rejects it)."""
     values = np.asarray(x, dtype=np.float64)
     if controller == "smc":
-        from coordland.controllers.smc import load_smc_params, save_smc_params
+        from coordland.controllers.smc.controller import load_smc_params, save_smc_params
 
         params = load_smc_params(base_params).with_vector([float(v) for v in values])
         tmp = path.with_name(path.name + ".partial")
         save_smc_params(params, tmp, note)
         tmp.replace(path)
     elif controller == "fuzzy":
-        from coordland.controllers.fuzzy_spec import FuzzySpec
+        from coordland.controllers.fuzzy.spec import FuzzySpec
 
         spec = FuzzySpec.load(base_params).with_parameters(values)
         replace(spec, notes=note).save(path)

@@ -5,7 +5,7 @@ exact active set) applied to the stacked least-squares form of the normalised pr
 
     [sqrt(gamma) b; diag(w)] x  ~  [sqrt(gamma) v_hat; diag(w) p],   lo <= x <= hi,
 
-which is the problem docs/allocation.md and controllers/allocator.py define.
+which is the problem docs/allocation.md and controllers/allocation/allocator.py define.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 from scipy.optimize import lsq_linear
 
-from coordland.controllers.allocator import (
+from coordland.controllers.allocation.allocator import (
     LIMIT_NAMES,
     Allocation,
     AllocatorConfig,
@@ -26,7 +26,10 @@ from coordland.controllers.allocator import (
     control_moment,
     solve_box_wls,
 )
-from coordland.controllers.effectiveness import pitch_effectiveness, tvc_pitch_moment_lbsft
+from coordland.controllers.allocation.effectiveness import (
+    pitch_effectiveness,
+    tvc_pitch_moment_lbsft,
+)
 from coordland.errors import InputError
 
 D2R = math.pi / 180.0

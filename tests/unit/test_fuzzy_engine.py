@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from coordland.controllers.fuzzy import MamdaniEngine, load_default_spec, output_grid
-from coordland.controllers.fuzzy_spec import FuzzySpec, Operators
+from coordland.controllers.fuzzy.engine import MamdaniEngine, load_default_spec, output_grid
+from coordland.controllers.fuzzy.spec import FuzzySpec, Operators
 from coordland.errors import InputError
 
 pytestmark = pytest.mark.unit

@@ -23,9 +23,9 @@ import numpy as np
 import pytest
 import skfuzzy as fuzz
 
-from coordland.controllers.fuzzy import MamdaniEngine, load_default_spec, output_grid
-from coordland.controllers.fuzzy_export import evaluate_fuzzylite, to_fll, to_fuzzylite
-from coordland.controllers.fuzzy_spec import INPUT_NAMES, OUTPUT_NAMES, FuzzySpec, default_bounds
+from coordland.controllers.fuzzy.engine import MamdaniEngine, load_default_spec, output_grid
+from coordland.controllers.fuzzy.export import evaluate_fuzzylite, to_fll, to_fuzzylite
+from coordland.controllers.fuzzy.spec import INPUT_NAMES, OUTPUT_NAMES, FuzzySpec, default_bounds
 
 SCALE = np.array([6.0, 6.0, 30.0])  # universe half-widths of e_alpha, e_gamma, e_hdot
 RANGE_DEG = 40.0  # output universe width, paper Table 2: [-20, 20] deg

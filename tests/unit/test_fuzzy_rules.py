@@ -7,8 +7,8 @@ import dataclasses
 import numpy as np
 import pytest
 
-from coordland.controllers.fuzzy import MamdaniEngine, load_default_spec
-from coordland.controllers.fuzzy_spec import INPUT_LABELS, FuzzySpec
+from coordland.controllers.fuzzy.engine import MamdaniEngine, load_default_spec
+from coordland.controllers.fuzzy.spec import INPUT_LABELS, FuzzySpec
 
 pytestmark = pytest.mark.unit
 

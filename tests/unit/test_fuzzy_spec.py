@@ -9,9 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from coordland.controllers.fuzzy import DEFAULT_SPEC_PATH, MamdaniEngine, load_default_spec
-from coordland.controllers.fuzzy_io import spec_from_dict
-from coordland.controllers.fuzzy_spec import (
+from coordland.controllers.fuzzy.engine import DEFAULT_SPEC_PATH, MamdaniEngine, load_default_spec
+from coordland.controllers.fuzzy.rulefile import spec_from_dict
+from coordland.controllers.fuzzy.spec import (
     INPUT_LABELS,
     INPUT_NAMES,
     OUTPUT_NAMES,

@@ -11,7 +11,7 @@ from test_metrics_synth import SynthRun, make_run, state_frame, times
 
 from coordland.errors import InputError
 from coordland.metrics import CONSTRAINT_NAMES, MetricsConfig, Table2Limits, compute_metrics
-from coordland.metrics_config import FT_PER_M
+from coordland.metrics.config import FT_PER_M
 
 
 def _glide(**columns: Any) -> SynthRun:

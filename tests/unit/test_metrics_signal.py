@@ -10,7 +10,7 @@ from scipy import signal
 from scipy.optimize import brentq
 
 from coordland.errors import InputError
-from coordland.metrics_signal import (
+from coordland.metrics.signal import (
     integrate_until,
     max_abs,
     step_metrics,

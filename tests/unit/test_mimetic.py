@@ -11,9 +11,9 @@ import pytest
 import torch
 from torch.func import jacfwd
 
-from coordland.controllers.mimetic import MimeticLearner, forward_jacobian
-from coordland.controllers.rough_nn import RoughNetConfig
-from coordland.controllers.rough_train import torch_forward, torch_unflatten, train_lm
+from coordland.controllers.rmnc.mimetic import MimeticLearner, forward_jacobian
+from coordland.controllers.rmnc.network import RoughNetConfig
+from coordland.controllers.rmnc.train import torch_forward, torch_unflatten, train_lm
 from coordland.errors import InputError
 
 IN_SCALE = np.array([6.0, 6.0, 30.0])

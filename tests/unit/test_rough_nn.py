@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from coordland.controllers.rough_nn import (
+from coordland.controllers.rmnc.network import (
     RoughNet,
     RoughNetConfig,
     explicit_from_raw,

@@ -1,6 +1,6 @@
 """Tests of the Levenberg-Marquardt trainer (Eq. 10) and the torch forward pass.
 
-Oracles: torch (float64) for the numpy forward pass; the fuzzy teacher of controllers/fuzzy.py
+Oracles: torch (float64) for the numpy forward pass; the fuzzy teacher of controllers/fuzzy/engine.py
 (written separately) for one fit. The synthetic teacher is a smooth tanh/sin combination of the
 three inputs with outputs of roughly fuzzy-controller size (tens of degrees).
 """
@@ -15,14 +15,14 @@ import numpy as np
 import pytest
 import torch
 
-from coordland.controllers.rough_nn import (
+from coordland.controllers.rmnc.network import (
     RoughNetConfig,
     init_raw,
     load_weights,
     net_from_raw,
     save_weights,
 )
-from coordland.controllers.rough_train import (
+from coordland.controllers.rmnc.train import (
     plot_training,
     torch_forward,
     torch_unflatten,
@@ -225,7 +225,7 @@ def test_warm_start_continues_from_theta0() -> None:
 
 @pytest.mark.unit
 def test_fits_the_fuzzy_teacher() -> None:
-    from coordland.controllers.fuzzy import MamdaniEngine, load_default_spec
+    from coordland.controllers.fuzzy.engine import MamdaniEngine, load_default_spec
 
     eng = MamdaniEngine(load_default_spec())
     x = np.random.default_rng(8).uniform(-1.0, 1.0, (1500, 3)) * IN_SCALE

@@ -22,8 +22,8 @@ import numpy as np
 import pytest
 
 from coordland.batch import BatchRunner
-from coordland.controllers.fuzzy_spec import FuzzySpec
-from coordland.controllers.smc import load_smc_params
+from coordland.controllers.fuzzy.spec import FuzzySpec
+from coordland.controllers.smc.controller import load_smc_params
 from coordland.errors import InputError
 from coordland.tuning.cache import EvalCache, context_digest
 from coordland.tuning.config import TuneConfig

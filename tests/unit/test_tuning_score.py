@@ -13,7 +13,7 @@ import pytest
 from test_metrics_synth import make_run, state_frame, times, touchdown_record
 
 from coordland.metrics import CONSTRAINT_NAMES, MetricsConfig, compute_metrics
-from coordland.metrics_config import TouchdownCriteria
+from coordland.metrics.config import TouchdownCriteria
 from coordland.tuning.evaluate import (
     FAIL_F,
     FAIL_G,

@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from coordland.controllers.fuzzy_spec import FuzzySpec
-from coordland.controllers.smc import SmcParams, load_smc_params
+from coordland.controllers.fuzzy.spec import FuzzySpec
+from coordland.controllers.smc.controller import SmcParams, load_smc_params
 from coordland.errors import InputError
 from coordland.tuning.bounds import SMC_BOUNDS_PATH, load_bounds, save_bounds
 from coordland.tuning.config import TuneConfig

@@ -14,8 +14,8 @@ import numpy as np
 import pandas as pd
 
 from coordland.errors import InputError
-from coordland.metrics_config import MetricsConfig, SteadyDescentWindow, TouchdownCriteria
-from coordland.metrics_signal import (
+from coordland.metrics.config import MetricsConfig, SteadyDescentWindow, TouchdownCriteria
+from coordland.metrics.signal import (
     NAN,
     FloatArray,
     StepMetrics,

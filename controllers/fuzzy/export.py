@@ -2,8 +2,8 @@
 
 pyfuzzylite (``import fuzzylite as fl``, version 8, a dev dependency) implements Mamdani
 inference with analytic Gaussians and a midpoint-rule centroid; built from the same
-:class:`~coordland.controllers.fuzzy_spec.FuzzySpec` it must give the same numbers as
-:class:`~coordland.controllers.fuzzy.MamdaniEngine` (tests/unit/test_fuzzy_oracles.py).
+:class:`~coordland.controllers.fuzzy.spec.FuzzySpec` it must give the same numbers as
+:class:`~coordland.controllers.fuzzy.engine.MamdaniEngine` (tests/unit/test_fuzzy_oracles.py).
 
 Mapping of the operators: AND min -> ``fl.Minimum``, product -> ``fl.AlgebraicProduct``;
 implication likewise; aggregation max -> ``fl.Maximum``; centroid -> ``fl.Centroid(resolution)``.
@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from coordland.controllers.fuzzy_spec import INPUT_NAMES, FuzzySpec
+from coordland.controllers.fuzzy.spec import INPUT_NAMES, FuzzySpec
 
 
 def to_fuzzylite(spec: FuzzySpec) -> Any:

@@ -14,9 +14,9 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from coordland.metrics_config import ConsensusTolerances
-from coordland.metrics_signal import NAN, FloatArray
-from coordland.metrics_vehicle import ScalarValue, VehicleMetrics
+from coordland.metrics.config import ConsensusTolerances
+from coordland.metrics.signal import NAN, FloatArray
+from coordland.metrics.vehicle import ScalarValue, VehicleMetrics
 
 CONSENSUS_COLUMNS: tuple[str, ...] = (
     "t_s",

@@ -4,7 +4,7 @@
   the same three errors in, (δT, δe) out, on the same trim + integral structure as the fuzzy
   teacher (controllers/error_map.py), evaluated by the numpy forward pass (no torch per step).
 - :class:`MimeticController` is the mimetic mode of Fig. 2: the fuzzy teacher flies while the
-  network learns online from it (controllers/mimetic.py); once the network's error has stayed
+  network learns online from it (controllers/rmnc/mimetic.py); once the network's error has stayed
   under the threshold it takes command. Telemetry logs who is in command at every step.
 """
 
@@ -16,13 +16,13 @@ from typing import ClassVar
 
 from coordland.controllers.base import Observation
 from coordland.controllers.error_map import ErrorMapController, MapLoop
-from coordland.controllers.fuzzy import MamdaniEngine
-from coordland.controllers.fuzzy_spec import FuzzySpec
-from coordland.controllers.mimetic import MimeticLearner
-from coordland.controllers.rough_nn import RoughNet, RoughNetConfig
+from coordland.controllers.fuzzy.engine import MamdaniEngine
+from coordland.controllers.fuzzy.spec import FuzzySpec
+from coordland.controllers.rmnc.mimetic import MimeticLearner
+from coordland.controllers.rmnc.network import RoughNet, RoughNetConfig
 from coordland.model import VehicleModel
 
-DEFAULT_WEIGHTS = Path(__file__).with_name("data") / "rmnc_default.json"
+DEFAULT_WEIGHTS = Path(__file__).resolve().parents[1] / "data" / "rmnc_default.json"
 
 
 class RmncController(ErrorMapController):

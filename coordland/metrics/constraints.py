@@ -12,8 +12,8 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable
 
-from coordland.metrics_config import Table2Limits
-from coordland.metrics_vehicle import TABLE2_VARIABLES, VehicleMetrics
+from coordland.metrics.config import Table2Limits
+from coordland.metrics.vehicle import TABLE2_VARIABLES, VehicleMetrics
 
 CONSTRAINT_NAMES: tuple[str, ...] = (
     tuple(f"X_{v.name}" for v in TABLE2_VARIABLES)

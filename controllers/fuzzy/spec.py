@@ -2,13 +2,13 @@
 
 Everything numeric about the fuzzy controller of the paper (section 3.1: Gaussian sets, Eq. 7,
 seven per input; Table 1 rule base) lives in a JSON data file
-(``controllers/data/fuzzy_default.json``), read by :mod:`coordland.controllers.fuzzy_io`. This
+(``controllers/data/fuzzy_default.json``), read by :mod:`coordland.controllers.fuzzy.rulefile`. This
 module holds the typed, frozen form of that file, checks it whenever one is built (so a tuned
 parameter vector is checked exactly like a file), and gives the tuner a flat view of the
 centres and widths (paper section 3.4: NSGA-II tunes the centres and standard deviations of
 the inputs' and outputs' sets).
 
-The engine that evaluates a spec is :class:`coordland.controllers.fuzzy.MamdaniEngine`.
+The engine that evaluates a spec is :class:`coordland.controllers.fuzzy.engine.MamdaniEngine`.
 """
 
 from __future__ import annotations
@@ -135,19 +135,19 @@ class FuzzySpec:
     @classmethod
     def load(cls, path: str | Path) -> FuzzySpec:
         """Read and validate a fuzzy data file (JSON, ``coordland-fuzzy/1``)."""
-        from coordland.controllers.fuzzy_io import load_spec
+        from coordland.controllers.fuzzy.rulefile import load_spec
 
         return load_spec(path)
 
     def to_dict(self) -> dict[str, object]:
         """The JSON-ready form, the exact inverse of the file reader."""
-        from coordland.controllers.fuzzy_io import spec_to_dict
+        from coordland.controllers.fuzzy.rulefile import spec_to_dict
 
         return spec_to_dict(self)
 
     def save(self, path: str | Path) -> None:
         """Write the spec as a data file that :meth:`load` reads back equal."""
-        from coordland.controllers.fuzzy_io import save_spec
+        from coordland.controllers.fuzzy.rulefile import save_spec
 
         save_spec(self, path)
 

@@ -23,19 +23,19 @@ import numpy as np
 import pandas as pd
 
 from coordland.errors import InputError
-from coordland.metrics_config import (
+from coordland.metrics.config import (
     ConsensusTolerances,
     MetricsConfig,
     SteadyDescentWindow,
     Table2Limits,
     TouchdownCriteria,
 )
-from coordland.metrics_constraints import CONSTRAINT_NAMES, run_constraints, vehicle_constraints
-from coordland.metrics_output import format_rows, json_safe, write_outputs
-from coordland.metrics_runlog import RunLogLike, check_run
-from coordland.metrics_signal import StepMetrics, step_metrics
-from coordland.metrics_team import TeamMetrics, team_metrics
-from coordland.metrics_vehicle import VehicleMetrics, vehicle_metrics
+from coordland.metrics.constraints import CONSTRAINT_NAMES, run_constraints, vehicle_constraints
+from coordland.metrics.output import format_rows, json_safe, write_outputs
+from coordland.metrics.runlog import RunLogLike, check_run
+from coordland.metrics.signal import StepMetrics, step_metrics
+from coordland.metrics.team import TeamMetrics, team_metrics
+from coordland.metrics.vehicle import VehicleMetrics, vehicle_metrics
 
 __all__ = [
     "CONSTRAINT_NAMES",
@@ -69,7 +69,7 @@ class RunMetrics:
 
     def constraint_values(self) -> dict[str, float]:
         """Eq. (22) / Table 2 constraints, G <= 0 satisfied, worst vehicle per name
-        (``CONSTRAINT_NAMES``; ``G = value / limit - 1``; see metrics_constraints)."""
+        (``CONSTRAINT_NAMES``; ``G = value / limit - 1``; see coordland.metrics.constraints)."""
         return run_constraints(self.vehicles.values(), self.config.limits, self.config.undefined_g)
 
     def vehicle_constraint_values(self, vehicle: str) -> dict[str, float]:

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from coordland.controllers.rough_nn import (
+from coordland.controllers.rmnc.network import (
     FloatArray,
     RoughNet,
     RoughNetConfig,

@@ -1,12 +1,12 @@
-"""The ``fuzzy`` controller: the paper's Mamdani teacher (controllers/fuzzy.py) in the loop."""
+"""The ``fuzzy`` controller: the paper's Mamdani teacher (controllers/fuzzy/engine.py) in the loop."""
 
 from __future__ import annotations
 
 from typing import ClassVar
 
 from coordland.controllers.error_map import ErrorMapController, MapLoop
-from coordland.controllers.fuzzy import MamdaniEngine
-from coordland.controllers.fuzzy_spec import FuzzySpec
+from coordland.controllers.fuzzy.engine import MamdaniEngine
+from coordland.controllers.fuzzy.spec import FuzzySpec
 
 
 class FuzzyController(ErrorMapController):

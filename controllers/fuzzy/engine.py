@@ -2,7 +2,7 @@
 
 Three inputs (errors, measured minus desired, of angle of attack, flight-path angle and altitude
 rate) and two outputs (TVC nozzle angle and elevator angle, degrees), defined entirely by a
-:class:`~coordland.controllers.fuzzy_spec.FuzzySpec` (default: ``data/fuzzy_default.json``).
+:class:`~coordland.controllers.fuzzy.spec.FuzzySpec` (default: ``data/fuzzy_default.json``).
 
 Inference, per output:
 
@@ -32,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from coordland.controllers.fuzzy_spec import (
+from coordland.controllers.fuzzy.spec import (
     INPUT_LABELS,
     INPUT_NAMES,
     OUTPUT_NAMES,

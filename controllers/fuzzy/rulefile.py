@@ -3,7 +3,7 @@
 Reading is strict: duplicate keys, ``NaN``/``Infinity``, unknown keys, booleans where numbers
 belong and wrong types are all :class:`~coordland.errors.InputError` with one line naming the
 file and the problem. The semantic checks (set counts, labels, widths, centres, rule coverage)
-run when the :class:`~coordland.controllers.fuzzy_spec.FuzzySpec` is built.
+run when the :class:`~coordland.controllers.fuzzy.spec.FuzzySpec` is built.
 
 Layout of the file (see ``controllers/data/fuzzy_default.json``)::
 
@@ -27,7 +27,7 @@ import os
 from pathlib import Path
 from typing import Any, NoReturn
 
-from coordland.controllers.fuzzy_spec import (
+from coordland.controllers.fuzzy.spec import (
     FuzzySpec,
     GaussianSet,
     InputSpec,

@@ -9,7 +9,7 @@ Proc. 41st IEEE CDC, 2002) for two actuators ``u = [delta_e, delta_T]``:
     over      the position-limit box  intersected with  [u_prev - r dt, u_prev + r dt]
 
 with a one-row effectiveness ``B`` (``dCm/du`` per radian, from
-:func:`coordland.controllers.effectiveness.pitch_effectiveness`) and a pitching-moment
+:func:`coordland.controllers.allocation.effectiveness.pitch_effectiveness`) and a pitching-moment
 coefficient demand ``v = Delta Cm``.
 
 Scaling (the problem is posed and solved in these variables)

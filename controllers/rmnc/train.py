@@ -4,7 +4,7 @@
 
 e is the vector of errors teacher - network over samples and outputs, in normalised output units
 (each output divided by its output scale), and J = de/dw, taken with ``torch.func.jacfwd`` over the
-flat raw parameter vector of :mod:`coordland.controllers.rough_nn` (float64, one thread). A step is
+flat raw parameter vector of :mod:`coordland.controllers.rmnc.network` (float64, one thread). A step is
 accepted only if it lowers the mean squared error on the whole training set; then mu *= mu_dec,
 otherwise it is rejected, mu *= mu_inc and the step is solved again (MATLAB ``trainlm`` style:
 one accepted step per epoch). Training stops after ``epochs`` epochs, when mu exceeds ``mu_max``,
@@ -36,7 +36,7 @@ from numpy.typing import NDArray
 from torch.func import jacfwd
 
 from coordland import __version__ as coordland_version
-from coordland.controllers.rough_nn import (
+from coordland.controllers.rmnc.network import (
     FloatArray,
     RoughNet,
     RoughNetConfig,
@@ -284,7 +284,7 @@ def train_lm(
     rng_out = np.ptp(y, axis=0)
     frac = hold_rms / np.where(rng_out > 0, rng_out, 1.0)
     meta: dict[str, object] = {
-        "created_by": command or "coordland.controllers.rough_train.train_lm (Python API)",
+        "created_by": command or "coordland.controllers.rmnc.train.train_lm (Python API)",
         "data_sources": sources,
         "n_samples": int(n),
         "n_train": int(train_idx.size),

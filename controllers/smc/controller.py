@@ -29,12 +29,12 @@ from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 from typing import ClassVar
 
+from coordland.controllers.allocation.effectiveness import tvc_pitch_moment_lbsft
 from coordland.controllers.base import Observation, PitchCommand
-from coordland.controllers.effectiveness import tvc_pitch_moment_lbsft
 from coordland.errors import InputError
 from coordland.model import VehicleModel
 
-DEFAULT_PARAMS = Path(__file__).with_name("data") / "smc_default.json"
+DEFAULT_PARAMS = Path(__file__).resolve().parents[1] / "data" / "smc_default.json"
 DEG = math.pi / 180.0
 
 

@@ -1,0 +1,1 @@
+"""Optimal elevator/TVC allocation: pitch effectiveness read from the aircraft and the weighted least-squares allocator."""

@@ -1,0 +1,1 @@
+"""The sliding-mode controller (section 3.3, Eq. 15–19)."""
