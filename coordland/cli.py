@@ -204,6 +204,18 @@ def build_parser() -> argparse.ArgumentParser:
     )  # fmt: skip
     add_tune_arguments(tune)
     tune.set_defaults(func=tune_from_args)
+
+    from coordland.reproduce.command import add_reproduce_arguments, reproduce_from_args
+
+    rep = sub.add_parser(
+        "reproduce", help="the paper's pipeline end to end: tune, train, tune, campaign, report",
+        description="Tune the fuzzy teacher (NSGA-II), train the R-MNC on its flights (Levenberg-"
+        "Marquardt), tune the SMC, fly a paired Monte Carlo campaign (calm, moderate turbulence, "
+        "a stuck TVC nozzle) and write DIR/report.md with the claims table, the Table 2 table and "
+        "the figures. Stages are checkpointed: --resume continues an interrupted run.",
+    )  # fmt: skip
+    add_reproduce_arguments(rep)
+    rep.set_defaults(func=reproduce_from_args)
     return parser
 
 

@@ -1,0 +1,64 @@
+"""How much each stage of a reproduction costs: the ``smoke``, ``default`` and ``paper`` budgets.
+
+The paper's own budget is Table 3: N_pop = 70, I_max = 1000 generations for each tuned
+controller (paper section 3.4). It does not say how many teacher flights, training epochs or
+Monte Carlo runs it used; the ``paper`` figures for those are this project's choice.
+``default`` is sized to finish in at most an hour on a 2-core machine, ``smoke`` in a quarter
+of an hour (the wall times measured are in docs/reproduction.md).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+from coordland.errors import InputError
+
+
+@dataclass(frozen=True, slots=True)
+class Budget:
+    """The sizes of one reproduction (every stage)."""
+
+    name: str
+    tune_pop: int  # NSGA-II population (Table 3 N_pop)
+    tune_generations: int  # NSGA-II generations, the initial one included (Table 3 I_max)
+    teacher_flights: int  # tuned-teacher flights over dispersed conditions (training data)
+    teacher_holdout: int  # of those, whole flights held out of training (test set)
+    train_epochs: int  # Levenberg-Marquardt epochs at most
+    train_hidden: int  # rough neurons in the hidden layer (the paper does not give it)
+    calm_runs: int  # campaign runs in calm air (identical without dispersions)
+    perturbed_runs: int  # campaign runs per perturbed condition (turbulence, fault)
+
+    def __post_init__(self) -> None:
+        for name in ("tune_pop", "tune_generations", "teacher_flights", "train_epochs",
+                     "train_hidden", "calm_runs", "perturbed_runs"):  # fmt: skip
+            if getattr(self, name) < 1:
+                raise InputError(f"budget {self.name}: {name} must be >= 1")
+        if not 1 <= self.teacher_holdout < self.teacher_flights:
+            raise InputError(f"budget {self.name}: teacher_holdout must be in 1..teacher_flights-1")
+        if self.tune_pop < 4:
+            raise InputError(f"budget {self.name}: tune_pop must be >= 4 (NSGA-II mating)")
+
+    @property
+    def tune_evaluations(self) -> int:
+        """Evaluations of one tuning run, if no offspring is a duplicate."""
+        return self.tune_pop * self.tune_generations
+
+    def to_dict(self) -> dict[str, object]:
+        return asdict(self)
+
+
+PAPER_POP = 70  # Table 3 N_pop
+PAPER_GENERATIONS = 1000  # Table 3 I_max
+
+BUDGETS: dict[str, Budget] = {
+    "smoke": Budget("smoke", 4, 2, 3, 1, 40, 10, 1, 2),
+    "default": Budget("default", 12, 6, 6, 2, 200, 12, 1, 8),
+    "paper": Budget("paper", PAPER_POP, PAPER_GENERATIONS, 20, 5, 300, 12, 1, 100),
+}
+
+
+def budget(name: str) -> Budget:
+    """The budget called ``name`` (InputError listing the valid ones)."""
+    if name not in BUDGETS:
+        raise InputError(f"unknown budget {name!r}; valid: {', '.join(BUDGETS)}")
+    return BUDGETS[name]

@@ -1,0 +1,267 @@
+"""The reproduction pipeline: five checkpointed stages in one output directory.
+
+Layout of DIR::
+
+    reproduce.json           what this reproduction is (budget, scenario hash, version)
+    stages/NAME.json         a finished stage: its outputs and wall time (skipped on --resume)
+    tune_fuzzy/, tune_smc/   coordland tune runs (their own checkpoint: resumed mid-run)
+    teacher/                 the tuned teacher's flights (RUN.mcap + RUN.rows.json)
+    rmnc.json, rmnc_training.npz, fuzzy_tuned.json, smc_tuned.json
+    campaign/COND/CONTROLLER/run_KKKK.mcap (+ .rows.json), campaign_rows.csv
+    report.md, fig*.png, pareto_*.png, mc_comparison.png
+
+Without ``resume`` DIR must not hold a reproduction; with it, DIR's ``reproduce.json`` must
+name the same budget and scenario (InputError otherwise, nothing touched).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import shlex
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from coordland.errors import InputError
+from coordland.reproduce.budget import PAPER_GENERATIONS, PAPER_POP, Budget
+from coordland.reproduce.conditions import CAMPAIGN_CONDITIONS, TEACHER
+from coordland.reproduce.flights import Flyer, fly_all, plan
+
+FORMAT = "coordland-reproduce/1"
+STAGES = ("tune_fuzzy", "train", "tune_smc", "campaign", "report")
+CONTROLLERS = ("baseline", "fuzzy_tuned", "rmnc", "rmnc_mimetic", "smc_tuned")
+
+
+@dataclass(frozen=True, slots=True)
+class Settings:
+    out_dir: Path
+    budget: Budget
+    scenario: Path
+    workers: int = 1
+    scheduler: str | None = None
+    resume: bool = False
+    quiet: bool = False
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _atomic_json(path: Path, data: dict[str, Any]) -> None:
+    tmp = path.with_name(path.name + ".partial")
+    tmp.write_text(json.dumps(data, indent=2, default=str) + "\n", encoding="utf-8")
+    os.replace(tmp, path)
+
+
+def identity(s: Settings) -> dict[str, Any]:
+    from coordland import __version__
+
+    return {"format": FORMAT, "budget": s.budget.to_dict(), "scenario_sha256": _sha256(s.scenario),
+            "coordland": __version__}  # fmt: skip
+
+
+def prepare(s: Settings) -> None:
+    """Check DIR against ``resume`` and write reproduce.json (before anything else)."""
+    out = s.out_dir
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out {out}: exists and is not a directory")
+    marker = out / "reproduce.json"
+    want = identity(s)
+    if not s.resume:
+        if marker.exists() or (out / "stages").exists():
+            raise InputError(
+                f"--out {out}: already holds a reproduction; add --resume to continue it or choose another directory"
+            )
+        busy = [
+            n
+            for n in ("tune_fuzzy", "tune_smc", "teacher", "campaign", "report.md")
+            if (out / n).exists()
+        ]
+        if busy:
+            raise InputError(f"--out {out}: holds {busy[0]}; choose an empty directory")
+    else:
+        if not marker.exists():
+            raise InputError(f"--resume: {out} holds no reproduction (reproduce.json missing)")
+        try:
+            have = json.loads(marker.read_text(encoding="utf-8"))["identity"]
+        except (OSError, json.JSONDecodeError, KeyError, TypeError):
+            raise InputError(f"--resume: {marker} is unreadable or malformed") from None
+        for key in want:
+            if have.get(key) != want[key]:
+                raise InputError(f"--resume: {out} holds a reproduction with another {key} "
+                                 f"({have.get(key)!r} there, {want[key]!r} here)")  # fmt: skip
+    try:
+        (out / "stages").mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"--out {out}: cannot create directory: {exc.strerror}") from None
+    if not marker.exists():
+        command = "coordland " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+        _atomic_json(marker, {"identity": want, "command": command, "scenario": str(s.scenario)})
+
+
+class Pipeline:
+    def __init__(self, s: Settings, say: Callable[[str], None]):
+        self.s = s
+        self.say = say
+        self.out = s.out_dir
+        self.resumed: list[str] = []
+
+    # -- stage bookkeeping ---------------------------------------------------------------
+    def done(self, stage: str) -> dict[str, Any] | None:
+        path = self.out / "stages" / f"{stage}.json"
+        if not path.exists():
+            return None
+        loaded: dict[str, Any] = json.loads(path.read_text(encoding="utf-8"))
+        return loaded
+
+    def stage(self, name: str, work: Callable[[], dict[str, Any]]) -> dict[str, Any]:
+        have = self.done(name)
+        if have is not None:
+            self.say(f"stage {name}: done earlier ({have['wall_s']:.0f} s), skipped")
+            return have
+        if self.s.resume:
+            self.resumed.append(name)
+        self.say(f"stage {name}: starting")
+        t0 = time.monotonic()
+        result = work()
+        result["wall_s"] = time.monotonic() - t0
+        result["resumed"] = self.s.resume
+        _atomic_json(self.out / "stages" / f"{name}.json", result)
+        self.say(f"stage {name}: done in {result['wall_s']:.0f} s")
+        return result
+
+    def flights_progress(self, what: str) -> Callable[[int, int], None]:
+        return lambda done, total: self.say(f"{what}: {done}/{total} flights")
+
+    # -- stages --------------------------------------------------------------------------
+    def tune(self, controller: str) -> dict[str, Any]:
+        from coordland.reproduce.tuning_stage import (
+            chosen_to_dict,
+            evaluations,
+            run_tuning,
+            write_chosen,
+        )
+
+        b = self.s.budget
+        tune_dir = self.out / f"tune_{controller}"
+        figures = run_tuning(controller, self.s.scenario, tune_dir, pop=b.tune_pop,
+                             generations=b.tune_generations, workers=self.s.workers,
+                             scheduler=self.s.scheduler, progress=self.say)  # fmt: skip
+        chosen = write_chosen(controller, tune_dir, self.out / f"{controller}_tuned.json")
+        base = [e for e in evaluations(tune_dir) if e["generation"] == 1 and e["index"] == 0]
+        untuned = (base[0]["J1"], base[0]["J2"]) if base else (math.nan, math.nan)
+        return {
+            **figures,
+            **chosen_to_dict(chosen),
+            "untuned_j1": untuned[0],
+            "untuned_j2": untuned[1],
+        }
+
+    def train(self, fuzzy_params: Path) -> dict[str, Any]:
+        from coordland.reproduce.training_stage import train_rmnc
+
+        b = self.s.budget
+        teacher = Flyer("teacher", "fuzzy", params=str(fuzzy_params))
+        jobs = plan(
+            [(TEACHER, b.teacher_flights)], [teacher], self.s.scenario, self.out / "teacher"
+        )
+        rows = fly_all(jobs, workers=self.s.workers, scheduler=self.s.scheduler,
+                       progress=self.flights_progress("teacher flights"))  # fmt: skip
+        failed = rows[rows["end_reason"].astype(str).str.startswith("run failed")]
+        logs = [Path(j.out_path) for j in jobs if j.out_path not in set(failed["log"])]
+        if len(logs) < 2:
+            raise InputError(f"train: only {len(logs)} teacher flight(s) completed; need 2")
+        hold = max(1, min(b.teacher_holdout, len(logs) - 1))
+        summary = train_rmnc(logs[:-hold], logs[-hold:], fuzzy_params, self.out / "rmnc.json",
+                             self.out / "rmnc_training.npz", hidden=b.train_hidden, epochs=b.train_epochs)  # fmt: skip
+        summary["teacher_landed_share"] = float(rows["landed"].astype(bool).mean())
+        return summary
+
+    def campaign(self, fuzzy: Path, smc: Path, weights: Path) -> dict[str, Any]:
+        b = self.s.budget
+        flyers = [
+            Flyer("baseline", "baseline"),
+            Flyer("fuzzy_tuned", "fuzzy", params=str(fuzzy)),
+            Flyer("rmnc", "rmnc", weights=str(weights)),
+            Flyer("rmnc_mimetic", "rmnc-mimetic", params=str(fuzzy), weights=str(weights)),
+            Flyer("smc_tuned", "smc", params=str(smc)),
+        ]
+        conditions = [
+            (c, b.calm_runs if c.name == "calm" else b.perturbed_runs) for c in CAMPAIGN_CONDITIONS
+        ]
+        jobs = plan(conditions, flyers, self.s.scenario, self.out / "campaign")
+        rows = fly_all(jobs, workers=self.s.workers, scheduler=self.s.scheduler,
+                       progress=self.flights_progress("campaign"))  # fmt: skip
+        path = self.out / "campaign_rows.csv"
+        tmp = path.with_name(path.name + ".partial")
+        rows.to_csv(tmp, index=False)
+        tmp.replace(path)
+        return {"rows": str(path), "flights": len(jobs),
+                "failed": int(rows["end_reason"].astype(str).str.startswith("run failed").sum())}  # fmt: skip
+
+    def report(self, results: dict[str, dict[str, Any]]) -> dict[str, Any]:
+        from coordland.reproduce.build import build_report
+
+        path = build_report(self.out, self.s, results, self.resumed)
+        return {"report": str(path)}
+
+    def run(self) -> Path:
+        prepare(self.s)
+        r: dict[str, dict[str, Any]] = {}
+        r["tune_fuzzy"] = self.stage("tune_fuzzy", lambda: self.tune("fuzzy"))
+        fuzzy = Path(r["tune_fuzzy"]["params"])
+        r["train"] = self.stage("train", lambda: self.train(fuzzy))
+        r["tune_smc"] = self.stage("tune_smc", lambda: self.tune("smc"))
+        smc, weights = Path(r["tune_smc"]["params"]), Path(r["train"]["weights"])
+        r["campaign"] = self.stage("campaign", lambda: self.campaign(fuzzy, smc, weights))
+        r["report"] = self.stage("report", lambda: self.report(r))
+        return Path(r["report"]["report"])
+
+
+def projection(
+    results: dict[str, dict[str, Any]], workers: int, cluster: int = 64
+) -> dict[str, Any]:
+    """The ``paper`` budget's wall time on ``cluster`` workers, from this run's evaluation rate.
+
+    Seconds per evaluation per worker = workers / (measured evaluations per second) of the two
+    tuning stages (evaluation wall time only). Generational NSGA-II: each of the 1000
+    generations of 70 needs ceil(70 / cluster) waves; the campaign and teacher flights of the
+    paper budget cost the same per flight; training as measured here, times the epoch ratio.
+    """
+    from coordland.reproduce.budget import BUDGETS
+
+    rates = [
+        results[k].get("eval_per_s", math.nan) for k in ("tune_fuzzy", "tune_smc") if k in results
+    ]
+    rates = [float(x) for x in rates if isinstance(x, int | float) and math.isfinite(x) and x > 0]
+    if not rates:
+        return {}
+    s_per_eval = workers / (sum(rates) / len(rates))
+    paper = BUDGETS["paper"]
+    waves_tune = 2 * PAPER_GENERATIONS * math.ceil(PAPER_POP / cluster)
+    flights = paper.teacher_flights + len(CONTROLLERS) * (
+        paper.calm_runs + 2 * paper.perturbed_runs
+    )
+    waves_flights = math.ceil(paper.teacher_flights / cluster) + math.ceil(
+        (flights - paper.teacher_flights) / cluster
+    )
+    train_s = float(results.get("train", {}).get("train_wall_s", 0.0)) * paper.train_epochs / max(
+        1, int(results.get("train", {}).get("epochs_run", 1)))  # fmt: skip
+    seconds = (waves_tune + waves_flights) * s_per_eval + train_s
+    return {"workers": cluster, "s_per_eval": s_per_eval, "hours": seconds / 3600.0,
+            "explain": f"2 × 1000 generations × {math.ceil(PAPER_POP / cluster)} waves of up to {cluster} "
+                       f"evaluations, {flights} teacher and campaign flights in {waves_flights} waves, "
+                       f"training ≈ {train_s:.0f} s; one evaluation per worker at a time, as fast as "
+                       f"one core here, no cache hits, no scheduling overhead"}  # fmt: skip
+
+
+def load_rows(out: Path) -> pd.DataFrame:
+    return pd.read_csv(out / "campaign_rows.csv")
