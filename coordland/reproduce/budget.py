@@ -51,8 +51,8 @@ PAPER_POP = 70  # Table 3 N_pop
 PAPER_GENERATIONS = 1000  # Table 3 I_max
 
 BUDGETS: dict[str, Budget] = {
-    "smoke": Budget("smoke", 4, 2, 3, 1, 40, 10, 1, 2),
-    "default": Budget("default", 12, 6, 6, 2, 200, 12, 1, 8),
+    "smoke": Budget("smoke", 4, 2, 3, 1, 40, 10, 1, 1),
+    "default": Budget("default", 8, 5, 4, 1, 200, 12, 1, 5),
     "paper": Budget("paper", PAPER_POP, PAPER_GENERATIONS, 20, 5, 300, 12, 1, 100),
 }
 

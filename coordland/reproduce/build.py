@@ -97,6 +97,9 @@ def build_report(
     marker = json.loads((out / "reproduce.json").read_text(encoding="utf-8"))
     tuning = {c: {**results[f"tune_{c}"]} for c in ("fuzzy", "smc") if f"tune_{c}" in results}
     walls = {k: float(v["wall_s"]) for k, v in results.items() if "wall_s" in v}
+    loads = {
+        k: float(v["load_average_1min"]) for k, v in results.items() if "load_average_1min" in v
+    }
     failed = int(results["campaign"].get("failed", 0))
     if failed:
         notes.append(
@@ -104,7 +107,7 @@ def build_report(
         )
     inputs = ReportInputs(
         budget=s.budget.to_dict(), command=marker.get("command", "coordland reproduce"),
-        workers=s.workers, scheduler=s.scheduler, stage_walls=walls, resumed=resumed,
+        workers=s.workers, scheduler=s.scheduler, stage_walls=walls, stage_loads=loads, resumed=resumed,
         tuning=tuning, training=results.get("train", {}), rows=rows, controllers=CONTROLLERS,
         conditions={c.name: c.description for c in CAMPAIGN_CONDITIONS}, verdicts=verdicts,
         figures=made, table2=table2_rows(), projection=projection(results, s.workers), notes=notes,

@@ -77,44 +77,51 @@ def per_run(rows: pd.DataFrame, metric: str, condition: str, controller: str,
 def compare(rows: pd.DataFrame, quantity: str, metric: str, condition: str, a: str, b: str,
             vehicle: str | None = None, relative_to: str | None = None) -> Comparison:  # fmt: skip
     """a's per-run value against b's on the same runs; with ``relative_to`` a condition, each
-    controller's value minus its own mean in that condition (the degradation)."""
+    controller's value minus its own mean in that condition (the degradation; "practical" is
+    then judged against the larger of the two reference levels)."""
     va = per_run(rows, metric, condition, a, vehicle)
     vb = per_run(rows, metric, condition, b, vehicle)
+    scale = None
     if relative_to is not None:
-        va = (
-            va - float(np.nanmean(per_run(rows, metric, relative_to, a, vehicle)))
-            if len(va)
-            else va
-        )
-        vb = (
-            vb - float(np.nanmean(per_run(rows, metric, relative_to, b, vehicle)))
-            if len(vb)
-            else vb
-        )
+        ref_a = _mean(per_run(rows, metric, relative_to, a, vehicle))
+        ref_b = _mean(per_run(rows, metric, relative_to, b, vehicle))
+        va, vb = va - ref_a, vb - ref_b
+        scale = max(abs(ref_a), abs(ref_b)) if np.isfinite([ref_a, ref_b]).all() else None
     runs = sorted(set(va.index) & set(vb.index))
     d = paired_diff(va.reindex(runs).to_numpy(), vb.reindex(runs).to_numpy())
-    return Comparison(quantity, condition, a, b, d, outcome(d))
+    return Comparison(quantity, condition, a, b, d, outcome(d, scale=scale))
+
+
+def _mean(values: pd.Series) -> float:
+    v = values.to_numpy(dtype=float)
+    v = v[np.isfinite(v)]
+    return float(v.mean()) if v.size else float("nan")
 
 
 def decide(comparisons: Sequence[Comparison]) -> tuple[str, str]:
-    """(verdict, why) by the rule of the module docstring."""
+    """(verdict, one sentence why) by the rule of the module docstring."""
     if not comparisons:
-        return INCONCLUSIVE, "no comparison could be made"
+        return INCONCLUSIVE, "No comparison could be made."
     rev = [c for c in comparisons if c.outcome == REVERSED]
     unclear = [c for c in comparisons if c.outcome == UNCLEAR]
     if rev:
-        return REFUTED, "reversed: " + "; ".join(_short(c) for c in rev) + "."
+        return REFUTED, f"The opposite of the claim was measured for {_where(rev)}."
     if unclear:
-        return INCONCLUSIVE, "not decided: " + "; ".join(_short(c) for c in unclear) + "."
-    return REPRODUCED, "every comparison holds: " + "; ".join(_short(c) for c in comparisons) + "."
+        return (
+            INCONCLUSIVE,
+            f"No clear difference for {_where(unclear)}; the rest agree with the claim.",
+        )
+    return REPRODUCED, f"The claim held for {_where(comparisons)}."
 
 
-def _short(c: Comparison) -> str:
-    d = c.diff
-    if d.n == 0:
-        return f"{c.quantity} in {c.condition}: no paired runs"
-    return (f"{c.quantity} in {c.condition}, {c.a} - {c.b} = {d.diff:+.4g} "
-            f"[{d.lo:+.4g}, {d.hi:+.4g}] (n={d.n})")  # fmt: skip
+def _where(comparisons: Sequence[Comparison]) -> str:
+    """ "q in calm and turbulence; h in turbulence" (quantities without units, in order)."""
+    by: dict[str, list[str]] = {}
+    for c in comparisons:
+        by.setdefault(c.quantity.rsplit(" (", 1)[0], []).append(
+            c.condition if c.diff.n else f"{c.condition} (no paired runs)"
+        )
+    return "; ".join(f"{q} in {' and '.join(conds)}" for q, conds in by.items())
 
 
 FIGURE_CONDITIONS = ("calm", "turbulence")
@@ -132,13 +139,13 @@ def evaluate_claims(rows: pd.DataFrame, rmnc: str = RMNC, smc: str = SMC) -> lis
 
     verdict("a", [compare(rows, q, m, cond, smc, rmnc)
                   for q, m in (("pitch-rate oscillation index (deg/s)", "q_osc_dps"),
-                               ("altitude-tracking oscillation index (ft)", "h_osc_ft"))
+                               ("altitude oscillation index (ft)", "h_osc_ft"))
                   for cond in FIGURE_CONDITIONS])  # fmt: skip
-    verdict("b", [compare(rows, "a3 peak |nz - 1| airborne (g)", "nz_dev_peak_g", cond, smc, rmnc,
+    verdict("b", [compare(rows, "a3 peak abs(nz - 1) airborne (g)", "nz_dev_peak_g", cond, smc, rmnc,
                           vehicle=SAMPLE_AGENT) for cond in FIGURE_CONDITIONS])  # fmt: skip
     verdict("c", [compare(rows, "a3 J2 (deg^2 s)", "j2_deg2s", cond, rmnc, smc, vehicle=SAMPLE_AGENT)
                   for cond in FIGURE_CONDITIONS])  # fmt: skip
-    verdict("d", [compare(rows, "mean |gamma| airborne (deg)", "gamma_abs_mean_deg", cond, rmnc, smc)
+    verdict("d", [compare(rows, "mean abs(gamma) airborne (deg)", "gamma_abs_mean_deg", cond, rmnc, smc)
                   for cond in FIGURE_CONDITIONS])  # fmt: skip
     deciding = []
     for cond in PERTURBED_CONDITIONS:

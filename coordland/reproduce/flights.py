@@ -136,17 +136,13 @@ def fly_all(
         log.parent.mkdir(parents=True, exist_ok=True)
         todo.append(job)
     failed: dict[str, str] = {}
-    # progress after every chunk (rows are stored per flight anyway); a cluster gets one batch
-    chunk = max(1, len(todo)) if scheduler else max(1, 4 * workers)
-    for start in range(0, len(todo), chunk):
-        part = todo[start : start + chunk]
-        outcomes = run_batch(fly, part, workers=workers, scheduler=scheduler, timeout_s=timeout_s,
-                             preload=("jsbsim", "pandas", "coordland.runner", "coordland.metrics"))  # fmt: skip
-        for job, out in zip(part, outcomes, strict=True):
-            if not out.ok:
-                failed[job.out_path] = (out.error or "failed").splitlines()[0]
-        if progress is not None:
-            progress(len(jobs) - len(todo) + start + len(part), len(jobs))
+    outcomes = [] if not todo else run_batch(fly, todo, workers=workers, scheduler=scheduler, timeout_s=timeout_s,
+                         preload=("jsbsim", "pandas", "coordland.runner", "coordland.metrics"))  # fmt: skip
+    for job, out in zip(todo, outcomes, strict=True):
+        if not out.ok:
+            failed[job.out_path] = (out.error or "failed").splitlines()[0]
+    if progress is not None:
+        progress(len(jobs), len(jobs))
     rows: list[dict[str, Any]] = []
     for job in jobs:
         path = rows_path(Path(job.out_path))

@@ -4,11 +4,15 @@ Beyond :mod:`coordland.metrics` (touchdown, load factor, J1/J2, Table 2), three 
 paper's claims speak of (docs/reproduction.md, "How the claims are decided"):
 
 * oscillation index of a signal: the RMS of the signal minus its centred 2-s moving average,
-  over the steady-descent window (glide-path capture to flare, ``coordland.metrics``). The
-  moving average keeps the manoeuvres (slower than about 0.5 Hz); what is left is the
-  oscillation the paper attributes to chattering. For the altitude it is taken of the
-  tracking error h - h_ref (the "oscillations around the agreed altitude", Fig. 7a), for the
-  pitch rate of q itself (Fig. 7b).
+  from the start of the flight to the flare (``coordland.metrics``' steady-descent window end),
+  so that the consensus phase, where the agents settle on the agreed altitude, is included.
+  The moving average keeps the manoeuvres (slower than about 0.5 Hz); what is left is the
+  oscillation the paper attributes to chattering. Taken of the altitude h itself ("small
+  oscillations around the agreed altitude", Fig. 7a) and of the pitch rate q (Fig. 7b). Not of
+  the tracking error h - h_ref: the consensus layer updates h_ref at 10 Hz and holds it, so
+  the error carries a sawtooth of about 0.3 ft RMS in descent whatever the controller does
+  (seen in the first smoke run, where both controllers measured 0.2831 ft; the window was
+  widened from the steady-descent window at the same time, from the paper's wording).
 * mean |γ| over the airborne part of the flight (Figs 6d, 7d: "the gamma angle values
   throughout the mission").
 * RMS altitude-tracking error h - h_ref over the steady-descent window.
@@ -30,16 +34,17 @@ OSCILLATION_WINDOW_S = 2.0  # the moving average's length (project choice, state
 def oscillation_index(
     t_s: np.ndarray, x: np.ndarray, window_s: float = OSCILLATION_WINDOW_S
 ) -> float:
-    """RMS of ``x`` minus its centred moving average of ``window_s`` (NaN if too short)."""
+    """RMS of ``x`` minus its centred moving average of ``window_s``, over the samples where the
+    average has a full window (NaN if there are none)."""
     t_s, x = np.asarray(t_s, dtype=float), np.asarray(x, dtype=float)
     if x.size < 3 or not np.all(np.isfinite(x)):
         return math.nan
     dt = float(np.median(np.diff(t_s)))
     n = max(3, int(round(window_s / dt)) | 1)  # odd, so the average is centred
-    if x.size < n:
-        return math.nan
     smooth = uniform_filter1d(x, size=n, mode="nearest")
-    return float(np.sqrt(np.mean((x - smooth) ** 2)))
+    inner = slice(n // 2, x.size - n // 2)  # where the average has a full window
+    resid = (x - smooth)[inner]
+    return float(np.sqrt(np.mean(resid**2))) if resid.size else math.nan
 
 
 def _window(frame: pd.DataFrame, start_s: float, end_s: float) -> pd.DataFrame:
@@ -52,15 +57,19 @@ def _window(frame: pd.DataFrame, start_s: float, end_s: float) -> pd.DataFrame:
 def vehicle_measures(
     frame: pd.DataFrame, start_s: float, end_s: float, touchdown_s: float
 ) -> dict[str, float]:
-    """The three quantities above for one vehicle's state table."""
+    """The quantities above for one vehicle's state table: the steady-descent window is
+    [start_s, end_s); the oscillation indices run from the first sample to ``end_s`` (the
+    flare, else touchdown), so the consensus phase around the agreed altitude is included."""
     win = _window(frame, start_s, end_s)
-    t = win["t_s"].to_numpy(dtype=float)
     err = (win["h_agl_ft"] - win["h_ref_ft"]).to_numpy(dtype=float)
+    first = float(frame["t_s"].iloc[0]) if len(frame) else math.nan
+    osc = _window(frame, first, end_s)
+    t = osc["t_s"].to_numpy(dtype=float)
     airborne = frame[frame["t_s"] < touchdown_s] if math.isfinite(touchdown_s) else frame
     gamma = airborne["gamma_deg"].to_numpy(dtype=float)
     return {
-        "q_osc_dps": oscillation_index(t, win["q_dps"].to_numpy(dtype=float)),
-        "h_osc_ft": oscillation_index(t, err),
+        "q_osc_dps": oscillation_index(t, osc["q_dps"].to_numpy(dtype=float)),
+        "h_osc_ft": oscillation_index(t, osc["h_agl_ft"].to_numpy(dtype=float)),
         "h_track_rms_ft": float(np.sqrt(np.mean(err**2))) if err.size else math.nan,
         "gamma_abs_mean_deg": float(np.mean(np.abs(gamma))) if gamma.size else math.nan,
     }

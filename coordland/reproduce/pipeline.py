@@ -133,6 +133,7 @@ class Pipeline:
         t0 = time.monotonic()
         result = work()
         result["wall_s"] = time.monotonic() - t0
+        result["load_average_1min"] = os.getloadavg()[0]  # the machine is shared: say how busy
         result["resumed"] = self.s.resume
         _atomic_json(self.out / "stages" / f"{name}.json", result)
         self.say(f"stage {name}: done in {result['wall_s']:.0f} s")
@@ -194,10 +195,14 @@ class Pipeline:
             Flyer("rmnc_mimetic", "rmnc-mimetic", params=str(fuzzy), weights=str(weights)),
             Flyer("smc_tuned", "smc", params=str(smc)),
         ]
-        conditions = [
-            (c, b.calm_runs if c.name == "calm" else b.perturbed_runs) for c in CAMPAIGN_CONDITIONS
-        ]
-        jobs = plan(conditions, flyers, self.s.scenario, self.out / "campaign")
+        # The mimetic mode (stage 2: "flown both mimetic and plain") flies calm air only: its
+        # online learning costs several plain flights, and the claims judge the network alone.
+        jobs = []
+        for c in CAMPAIGN_CONDITIONS:
+            calm = c.name == "calm"
+            chosen = flyers if calm else [f for f in flyers if f.label != "rmnc_mimetic"]
+            runs = b.calm_runs if calm else b.perturbed_runs
+            jobs += plan([(c, runs)], chosen, self.s.scenario, self.out / "campaign")
         rows = fly_all(jobs, workers=self.s.workers, scheduler=self.s.scheduler,
                        progress=self.flights_progress("campaign"))  # fmt: skip
         path = self.out / "campaign_rows.csv"

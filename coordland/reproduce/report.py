@@ -30,6 +30,7 @@ class ReportInputs:
     workers: int
     scheduler: str | None
     stage_walls: Mapping[str, float]  # stage name -> wall s of the session that finished it
+    stage_loads: Mapping[str, float]  # stage name -> 1-min load average when it finished
     resumed: Sequence[str]  # stages finished in a resumed session
     tuning: Mapping[str, Mapping[str, object]]  # "fuzzy"/"smc" -> run figures + chosen member
     training: Mapping[str, object]
@@ -85,10 +86,14 @@ def claims_table(verdicts: Sequence[Verdict]) -> list[str]:
             parts.append(f"{c.quantity}, {c.condition}: {c.a} {fmt(d.mean_a)}, {c.b} {fmt(d.mean_b)}; "
                          f"A − B {fmt(d.diff)} {ci}, n={d.n} → {c.outcome}")  # fmt: skip
         deps = ", ".join(CLAIM_DEPARTURES.get(v.letter, ()))
-        lines.append(
-            f"| ({v.letter}) | {v.claim} | {'<br>'.join(parts)} | **{v.verdict}** | {v.why} | {deps} |"
-        )
+        cells = [v.claim, "<br>".join(parts), f"**{v.verdict}**", v.why, deps]
+        lines.append(f"| ({v.letter}) | " + " | ".join(_cell(c) for c in cells) + " |")
     return lines
+
+
+def _cell(text: str) -> str:
+    """Text safe inside a Markdown table cell (a bare | would end the cell)."""
+    return text.replace("|", "\\|").replace("\n", " ")
 
 
 def table2_table(rows: pd.DataFrame, controllers: Sequence[str], limits: Sequence[tuple[str, float, str]],
@@ -195,8 +200,11 @@ def write_report(inputs: ReportInputs, path: Path) -> Path:
         f"epochs, {b['train_hidden']} rough neurons; Monte Carlo {b['calm_runs']} calm run(s) and "
         f"{b['perturbed_runs']} runs per perturbed condition for each controller.",
         "",
-        "| stage | wall time |",
-        "| --- | --- |",
+        "The machine is shared: the 1-min load average when each stage ended says how busy it was "
+        "(2 cores: a load of 2 is a full machine).",
+        "",
+        "| stage | wall time | load average at its end |",
+        "| --- | --- | --- |",
     ]
     for stage, wall in inputs.stage_walls.items():
         note = (
@@ -204,9 +212,10 @@ def write_report(inputs: ReportInputs, path: Path) -> Path:
             if stage in inputs.resumed
             else ""
         )
-        lines.append(f"| {stage} | {_hms(wall)}{note} |")
+        load = inputs.stage_loads.get(stage, math.nan)
+        lines.append(f"| {stage} | {_hms(wall)}{note} | {fmt(load)} |")
     total = sum(inputs.stage_walls.values())
-    lines.append(f"| **total** | **{_hms(total)}** |")
+    lines.append(f"| **total** | **{_hms(total)}** | |")
     if inputs.projection:
         p = inputs.projection
         lines += [
@@ -284,7 +293,26 @@ def write_report(inputs: ReportInputs, path: Path) -> Path:
     for key, title in FIGURE_TITLES:
         if key in inputs.figures:
             lines += [f"### {title}", "", f"![{title}]({inputs.figures[key]})", ""]
-    lines += ["## Departures from the paper", ""]
+    lines += [
+        "## Outputs and how to regenerate them",
+        "",
+        "```",
+        inputs.command + "              # this report",
+        inputs.command
+        + " --resume     # continue after an interruption (finished stages are skipped)",
+        "```",
+        "",
+        "In the output directory: `report.md` and the figures; `fuzzy_tuned.json` and "
+        "`smc_tuned.json` (the chosen members, `coordland run --params`), `rmnc.json` (the trained "
+        "network, `coordland run --controller rmnc --weights`); `tune_fuzzy/`, `tune_smc/` (the "
+        "`coordland tune` runs: `front.csv`, `cache.jsonl`, ...); `teacher/` (the training flights); "
+        "`campaign/CONDITION/CONTROLLER/run_KKKK.mcap` and `campaign_rows.csv` (one row per vehicle "
+        "and flight, everything the tables and claims are computed from); `stages/` (one file per "
+        "finished stage, with its wall time).",
+        "",
+        "## Departures from the paper",
+        "",
+    ]
     for key, text in DEPARTURES.items():
         lines.append(f"- **{key}**. {text}")
     if inputs.notes:

@@ -44,14 +44,17 @@ def paired_diff(a: np.ndarray, b: np.ndarray) -> PairedDiff:
     return PairedDiff(n, float(np.mean(a)), float(np.mean(b)), mean, mean - half, mean + half)
 
 
-def outcome(p: PairedDiff, rel_tol: float = REL_TOL) -> str:
+def outcome(p: PairedDiff, rel_tol: float = REL_TOL, scale: float | None = None) -> str:
     """``holds`` when the interval lies wholly above 0 (the claim says a > b) and the difference
     is practical (>= rel_tol of the larger mean's magnitude); ``reversed`` when wholly below 0
-    and practical; ``unclear`` otherwise (no pairs, interval across 0, difference too small)."""
+    and practical; ``unclear`` otherwise (no pairs, interval across 0, difference too small).
+    ``scale`` replaces the larger mean as the yardstick of "practical" (for differences of
+    changes, whose means may both be near zero: the level they change from)."""
     if p.n == 0 or not math.isfinite(p.diff):
         return UNCLEAR
-    scale = max(abs(p.mean_a), abs(p.mean_b))
-    if scale == 0 or abs(p.diff) < rel_tol * scale:
+    if scale is None:
+        scale = max(abs(p.mean_a), abs(p.mean_b))
+    if not scale or abs(p.diff) < rel_tol * scale:
         return UNCLEAR
     if p.lo > 0:
         return HOLDS
