@@ -36,6 +36,15 @@ def _out_dir(text: str) -> Path:
     return path
 
 
+def add_progress_flag(parser: argparse.ArgumentParser) -> None:
+    """``--no-progress`` (alias ``--quiet``): no progress display on stderr. Every subcommand
+    has it; without it a terminal gets a live bar and a pipe a plain line every ~10 s."""
+    parser.add_argument(
+        "--no-progress", "--quiet", dest="no_progress", action="store_true",
+        help="no progress bar or progress lines on stderr (default: shown)",
+    )  # fmt: skip
+
+
 def parameters_record(params: Path | None, weights: Path | None) -> str:
     """The ``parameters`` entry of a log's ``run`` metadata: which files the controller was
     given, their SHA-256, and a parameter file's content, so a log says what it flew."""
@@ -101,7 +110,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--duration", type=positive_float, default=None, metavar="S", help="time limit override (s)"
     )
-    run.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    add_progress_flag(run)
     run.add_argument(
         "--check", action="store_true",
         help="exit status 1 unless every vehicle meets the touchdown criteria",
@@ -131,6 +140,7 @@ def build_parser() -> argparse.ArgumentParser:
     met.add_argument(
         "--allow-partial", action="store_true", help="read an incomplete (.partial) log"
     )
+    add_progress_flag(met)
     met.set_defaults(func=cmd_metrics)
 
     tr = sub.add_parser(
@@ -150,6 +160,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="combine upper/lower neurons by averaging (paper) or a trained weight")  # fmt: skip
     tr.add_argument("--epochs", type=positive_int, default=300, help="maximum LM epochs (300)")
     tr.add_argument("--seed", type=seed, default=2)
+    add_progress_flag(tr)
     tr.set_defaults(func=cmd_train)
 
     cmp = sub.add_parser(
@@ -162,7 +173,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="comma-separated (default: baseline,fuzzy,rmnc,smc)")  # fmt: skip
     cmp.add_argument("--out", default="runs/compare", metavar="DIR")
     cmp.add_argument("--seed", type=seed, default=2)
-    cmp.add_argument("--no-progress", action="store_true")
+    add_progress_flag(cmp)
     cmp.set_defaults(func=cmd_compare)
 
     mc = sub.add_parser(
@@ -191,6 +202,7 @@ def build_parser() -> argparse.ArgumentParser:
     mc.add_argument(
         "--scheduler", default=None, metavar="tcp://HOST:PORT", help="run on a Dask cluster"
     )
+    add_progress_flag(mc)
     mc.set_defaults(func=cmd_mc)
 
     from coordland.tuning.command import add_tune_arguments, tune_from_args
@@ -304,7 +316,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
             raise InputError(f"{p} exists; refusing to overwrite it (choose another --out)")
     rows = []
     for n in names:
-        progress = not args.no_progress and sys.stderr.isatty()
+        progress = not args.no_progress
         run_scenario(
             scenario, makers[n], n, RunOptions(paths[n], seed=args.seed, progress=progress)
         )
@@ -341,7 +353,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     params = parameters_record(args.params, args.weights)
     options = RunOptions(
         out_path=out_path, seed=args.seed, parameters=params,
-        progress=not args.no_progress and sys.stderr.isatty(), duration_s=args.duration,
+        progress=not args.no_progress, duration_s=args.duration,
     )  # fmt: skip
     if args.no_coordination:
         scenario = dataclasses.replace(

@@ -29,6 +29,7 @@ from coordland.errors import InputError
 from coordland.log.writer import RowEncoder, RunLogWriter, RunwayDrawing
 from coordland.model import VehicleModel
 from coordland.paths import jsbsim_root
+from coordland.progress import Progress
 from coordland.runinfo import run_metadata
 from coordland.scenario import Scenario
 
@@ -145,26 +146,16 @@ def state_values(
     )  # fmt: skip
 
 
-class Progress:
-    """A one-line progress bar on stderr, updated at most 50 times a run."""
+#: Simulated seconds between two progress updates (the bar redraws at most 4 times a second).
+PROGRESS_PERIOD_S = 0.5
 
-    def __init__(self, total_s: float, enabled: bool):
-        self.total_s = total_s
-        self.enabled = enabled
-        self.shown = -1
 
-    def update(self, t_s: float, landed: int, n: int) -> None:
-        if not self.enabled:
-            return
-        k = int(50 * min(1.0, t_s / self.total_s))
-        if k != self.shown:
-            self.shown = k
-            sys.stderr.write(f"\r[{'#' * k}{'.' * (50 - k)}] t={t_s:6.1f} s  landed {landed}/{n}")
-            sys.stderr.flush()
-
-    def close(self) -> None:
-        if self.enabled:
-            sys.stderr.write("\n")
+def _progress_status(flights: list[Flight], end: str | None = None) -> str:
+    n = len(flights)
+    down = sum(f.touchdown_t_s is not None for f in flights)
+    landed = sum(f.status == "landed" for f in flights)
+    text = f"touchdown {down}/{n} · landed {landed}/{n}"
+    return f"{text} · end: {end}" if end else text
 
 
 @contextlib.contextmanager
@@ -237,14 +228,20 @@ def _run_scenario(
         )
         for f in flights:
             f.vehicle.set(P.HDOT_SOURCE, 1.0)
-    progress = Progress(duration, options.progress)
-    with RunLogWriter(
-        options.out_path,
-        vehicles=[f.vehicle.name for f in flights],
-        metadata=metadata,
-        epoch_ns=scenario.epoch_ns,
-        attachments={scenario.path.name: scenario.text.encode()},
-    ) as log:
+    progress = Progress(
+        total=duration, description=f"run {controller_name}", unit="s", enabled=options.progress
+    )
+    next_progress_s = 0.0
+    with (
+        progress,
+        RunLogWriter(
+            options.out_path,
+            vehicles=[f.vehicle.name for f in flights],
+            metadata=metadata,
+            epoch_ns=scenario.epoch_ns,
+            attachments={scenario.path.name: scenario.text.encode()},
+        ) as log,
+    ):
         log.scene(0.0, [_drawing(lane, ref_lat, ref_lon) for lane in lanes.values()])
         for f in flights:
             log.event(
@@ -281,15 +278,17 @@ def _run_scenario(
                 log.pose(
                     t_s, [_pose(f, ref_lat, ref_lon, scenario.runway.elevation_ft) for f in flights]
                 )
-            if progress.enabled:
-                progress.update(t_s, sum(f.status == "landed" for f in flights), len(flights))
+            if t_s >= next_progress_s:
+                next_progress_s = t_s + PROGRESS_PERIOD_S
+                progress.update(completed=t_s, status=_progress_status(flights))
         for f in flights:
             if f.status == STATUS_FLYING:
                 _finish(f, "time limit", f"not landed after {duration:g} s", log, t_s)
         statuses = {f.vehicle.name: f.status for f in flights}
         end = _run_reason(flights)
         log.event(t_s, "INFO" if end == "landed" else "WARNING", f"end: {end}")
-    progress.close()
+        # the run is over (all landed before the time limit, or the limit reached): 100 %
+        progress.update(completed=duration, status=_progress_status(flights, end))
     return RunResult(
         options.out_path, end, statuses, {f.vehicle.name: f.reason for f in flights}, sim_time_s=t_s
     )

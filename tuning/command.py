@@ -116,7 +116,10 @@ def add_tune_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--scheduler", default=None, metavar="ADDR", help="Dask scheduler, tcp://host:8786"
     )
-    parser.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    parser.add_argument(
+        "--no-progress", "--quiet", dest="quiet", action="store_true",
+        help="no progress bar or progress lines on stderr (default: shown)",
+    )  # fmt: skip
 
 
 def tune_from_args(args: argparse.Namespace) -> int:
