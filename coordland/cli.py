@@ -227,6 +227,7 @@ def build_parser() -> argparse.ArgumentParser:
         "the figures. Stages are checkpointed: --resume continues an interrupted run.",
     )  # fmt: skip
     add_reproduce_arguments(rep)
+    add_progress_flag(rep)
     rep.set_defaults(func=reproduce_from_args)
     return parser
 

@@ -27,7 +27,7 @@ def add_reproduce_arguments(parser: argparse.ArgumentParser) -> None:
         "--scheduler", default=None, metavar="tcp://HOST:PORT", help="run on a Dask cluster"
     )
     parser.add_argument("--resume", action="store_true", help="continue the reproduction in DIR")
-    parser.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    # --no-progress / --quiet: coordland.cli.add_progress_flag
 
 
 def reproduce_from_args(args: argparse.Namespace) -> int:
@@ -37,10 +37,10 @@ def reproduce_from_args(args: argparse.Namespace) -> int:
 
     scenario = resolve_scenario_path(None, jsbsim_root() / "scripts")
     settings = Settings(args.out.resolve(), budget(args.budget), scenario, args.workers,
-                        args.scheduler, args.resume, args.quiet)  # fmt: skip
+                        args.scheduler, args.resume, args.no_progress)  # fmt: skip
 
     def say(line: str) -> None:
-        if not args.quiet:
+        if not args.no_progress:
             print(f"reproduce: {line}", file=sys.stderr, flush=True)
 
     report = Pipeline(settings, say).run()

@@ -26,14 +26,17 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import pandas as pd
 
 from coordland.errors import InputError
 from coordland.reproduce.budget import PAPER_GENERATIONS, PAPER_POP, Budget
 from coordland.reproduce.conditions import CAMPAIGN_CONDITIONS, TEACHER
-from coordland.reproduce.flights import Flyer, fly_all, plan
+from coordland.reproduce.flights import FlightJob, Flyer, fly_all, plan
+
+if TYPE_CHECKING:
+    from coordland.tuning.driver import GenerationStats
 
 FORMAT = "coordland-reproduce/1"
 STAGES = ("tune_fuzzy", "train", "tune_smc", "campaign", "report")
@@ -139,8 +142,17 @@ class Pipeline:
         self.say(f"stage {name}: done in {result['wall_s']:.0f} s")
         return result
 
-    def flights_progress(self, what: str) -> Callable[[int, int], None]:
-        return lambda done, total: self.say(f"{what}: {done}/{total} flights")
+    def fly(self, what: str, jobs: list[FlightJob]) -> pd.DataFrame:
+        from coordland.progress import Progress
+
+        with Progress(
+            total=len(jobs), description=what, unit="flights", enabled=not self.s.quiet
+        ) as bar:
+
+            def show(done: int, total: int) -> None:
+                bar.update(completed=done)
+
+            return fly_all(jobs, workers=self.s.workers, scheduler=self.s.scheduler, progress=show)
 
     # -- stages --------------------------------------------------------------------------
     def tune(self, controller: str) -> dict[str, Any]:
@@ -153,9 +165,19 @@ class Pipeline:
 
         b = self.s.budget
         tune_dir = self.out / f"tune_{controller}"
-        figures = run_tuning(controller, self.s.scenario, tune_dir, pop=b.tune_pop,
-                             generations=b.tune_generations, workers=self.s.workers,
-                             scheduler=self.s.scheduler, progress=self.say)  # fmt: skip
+        from coordland.progress import Progress
+
+        with Progress(total=b.tune_generations, description=f"tune {controller}", unit="generations",
+                      enabled=not self.s.quiet) as bar:  # fmt: skip
+
+            def on_generation(stats: GenerationStats) -> None:
+                bar.update(completed=stats.generation, status=(
+                    f"{stats.evaluated} new, feasible {stats.feasible}/{stats.population}, "
+                    f"{stats.evals_per_s:.3f} eval/s"))  # fmt: skip
+
+            figures = run_tuning(controller, self.s.scenario, tune_dir, pop=b.tune_pop,
+                                 generations=b.tune_generations, workers=self.s.workers,
+                                 scheduler=self.s.scheduler, on_generation=on_generation)  # fmt: skip
         chosen = write_chosen(controller, tune_dir, self.out / f"{controller}_tuned.json")
         base = [e for e in evaluations(tune_dir) if e["generation"] == 1 and e["index"] == 0]
         untuned = (base[0]["J1"], base[0]["J2"]) if base else (math.nan, math.nan)
@@ -174,8 +196,7 @@ class Pipeline:
         jobs = plan(
             [(TEACHER, b.teacher_flights)], [teacher], self.s.scenario, self.out / "teacher"
         )
-        rows = fly_all(jobs, workers=self.s.workers, scheduler=self.s.scheduler,
-                       progress=self.flights_progress("teacher flights"))  # fmt: skip
+        rows = self.fly("teacher flights", jobs)
         failed = rows[rows["end_reason"].astype(str).str.startswith("run failed")]
         logs = [Path(j.out_path) for j in jobs if j.out_path not in set(failed["log"])]
         if len(logs) < 2:
@@ -203,8 +224,7 @@ class Pipeline:
             chosen = flyers if calm else [f for f in flyers if f.label != "rmnc_mimetic"]
             runs = b.calm_runs if calm else b.perturbed_runs
             jobs += plan([(c, runs)], chosen, self.s.scenario, self.out / "campaign")
-        rows = fly_all(jobs, workers=self.s.workers, scheduler=self.s.scheduler,
-                       progress=self.flights_progress("campaign"))  # fmt: skip
+        rows = self.fly("campaign", jobs)
         path = self.out / "campaign_rows.csv"
         tmp = path.with_name(path.name + ".partial")
         rows.to_csv(tmp, index=False)

@@ -14,11 +14,14 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from coordland.errors import InputError
+
+if TYPE_CHECKING:
+    from coordland.tuning.driver import GenerationStats
 
 
 @dataclass(frozen=True, slots=True)
@@ -42,21 +45,16 @@ def run_tuning(
     generations: int,
     workers: int,
     scheduler: str | None,
-    progress: Callable[[str], None] | None = None,
+    on_generation: Callable[[GenerationStats], None] | None = None,
 ) -> dict[str, object]:
     """Tune ``controller`` into ``out_dir`` (resuming tune's own checkpoint if there is one);
     return the figures the report needs (evaluations, eval rate)."""
     from coordland.tuning.config import TuneConfig
-    from coordland.tuning.driver import RUN_FILE, GenerationStats, tune
+    from coordland.tuning.driver import RUN_FILE, tune
 
     config = TuneConfig(controller, scenario, seed=1, sim_seed=2, pop_size=pop, n_gen=generations)
-
-    def show(stats: GenerationStats) -> None:
-        if progress is not None:
-            progress(f"tune {controller}: {stats.line()}")
-
     result = tune(config, out_dir, resume=(out_dir / RUN_FILE).exists(), workers=workers,
-                  scheduler=scheduler, progress=show)  # fmt: skip
+                  scheduler=scheduler, progress=on_generation)  # fmt: skip
     evaluated = sum(s.evaluated for s in result.history)
     elapsed = sum(s.elapsed_s for s in result.history)
     return {
