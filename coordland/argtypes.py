@@ -45,3 +45,26 @@ def nonnegative_float(text: str) -> float:
     if not (value >= 0 and math.isfinite(value)):
         raise argparse.ArgumentTypeError(f"expected a finite number >= 0, got {text!r}")
     return value
+
+
+#: Longest log file stem: NAME.mcap.partial.N must stay inside the usual 255-byte name limit.
+MAX_STEM_CHARS = 200
+
+
+def file_stem(text: str) -> str:
+    """A plain file stem for an output (``--name``): not empty, no folder, not hidden, printable."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("must not be empty")
+    if text != text.strip():
+        raise argparse.ArgumentTypeError(f"{text!r} starts or ends with white space")
+    if "/" in text or "\\" in text or text in (".", ".."):
+        raise argparse.ArgumentTypeError(f"{text!r} must be a file stem, not a path")
+    if text.startswith("."):
+        raise argparse.ArgumentTypeError(f"{text!r} would be a hidden file")
+    if not text.isprintable():
+        raise argparse.ArgumentTypeError(f"{text!r} contains control characters")
+    if len(text) > MAX_STEM_CHARS:
+        raise argparse.ArgumentTypeError(f"longer than {MAX_STEM_CHARS} characters")
+    if text.endswith((".mcap", ".partial")):
+        raise argparse.ArgumentTypeError(f"{text!r}: give the stem, without .mcap")
+    return text

@@ -374,6 +374,9 @@ def connect(scheduler: str, timeout_s: float = CONNECT_TIMEOUT_S) -> Any:
     """A ``dask.distributed.Client`` for ``scheduler``; InputError if it cannot connect."""
     from dask.distributed import Client
 
+    from coordland.scheduler import check_scheduler
+
+    check_scheduler(scheduler)  # malformed or silent: one line at once, not a hang
     try:
         return Client(scheduler, timeout=timeout_s, set_as_default=False)
     except Exception as exc:  # noqa: BLE001 - OSError, TimeoutError, ValueError (bad address)

@@ -11,8 +11,9 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from coordland import __version__
-from coordland.argtypes import nonnegative_float, positive_float, positive_int, seed
+from coordland.argtypes import file_stem, nonnegative_float, positive_float, positive_int, seed
 from coordland.errors import InputError
+from coordland.log.lock import KEPT_NOTE, move_aside_stale
 
 
 class _Parser(argparse.ArgumentParser):
@@ -90,8 +91,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--seed", type=seed, default=2, help="random seed (default: 2)")
     run.add_argument(
-        "--name", default=None, help="log file stem (default: SCENARIO_CONTROLLER_sSEED)"
-    )
+        "--name", type=file_stem, default=None,
+        help="log file stem (default: SCENARIO_CONTROLLER_sSEED)",
+    )  # fmt: skip
     run.add_argument(
         "--params", type=Path, default=None, metavar="FILE", help="controller parameter file"
     )
@@ -212,6 +214,10 @@ def cmd_mc(args: argparse.Namespace) -> int:
 
     if args.workers < 1:
         raise InputError(f"--workers must be >= 1, got {args.workers}")
+    if args.scheduler is not None:  # before anything is written
+        from coordland.scheduler import check_scheduler
+
+        args.scheduler = check_scheduler(args.scheduler)
     for flag in ("params", "weights"):
         value = getattr(args, flag)
         if value is not None and not Path(value).is_file():
@@ -329,10 +335,12 @@ def cmd_run(args: argparse.Namespace) -> int:
     args.controller = args.controller or scenario.controller
     make = controller_factory(args.controller, ControllerOptions(args.params, args.weights))
     out_dir = _out_dir(args.out)
-    stem = args.name or f"{scenario.name}_{args.controller}_s{args.seed}"
+    stem = args.name if args.name is not None else f"{scenario.name}_{args.controller}_s{args.seed}"
     if not stem or "/" in stem or stem.startswith("."):
         raise InputError(f"--name {stem!r}: must be a plain file stem")
     out_path = out_dir / f"{stem}.mcap"
+    if not out_path.exists():  # a .partial of a dead process is moved aside (and said so)
+        move_aside_stale(out_path.with_name(out_path.name + ".partial"))
     for existing in (out_path, out_path.with_name(out_path.name + ".partial")):
         if existing.exists():
             raise InputError(
@@ -368,6 +376,13 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    from coordland.signals import sigterm_as_interrupt
+
+    with sigterm_as_interrupt():
+        return _main(argv)
+
+
+def _main(argv: Sequence[str] | None) -> int:
     parser = build_parser()
     try:
         try:
@@ -381,9 +396,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BrokenPipeError:  # e.g. `coordland metrics RUN.mcap | head`
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
-    except KeyboardInterrupt:
-        sys.stderr.write("coordland: interrupted\n")
-        return 130
+    except KeyboardInterrupt as exc:
+        from coordland.signals import EXIT_SIGINT, EXIT_SIGTERM, Terminated
+
+        kept = [n for n in getattr(exc, "__notes__", []) if n.startswith(KEPT_NOTE)]
+        what = "terminated (SIGTERM)" if isinstance(exc, Terminated) else "interrupted"
+        sys.stderr.write(f"coordland: {'; '.join([what, *kept[:1]])}\n")
+        return EXIT_SIGTERM if isinstance(exc, Terminated) else EXIT_SIGINT
 
 
 if __name__ == "__main__":

@@ -51,6 +51,10 @@ def tune_main(
     from coordland.paths import jsbsim_root
     from coordland.scenario import resolve_scenario_path
 
+    if scheduler is not None:  # before anything in out_dir is written
+        from coordland.scheduler import check_scheduler
+
+        scheduler = check_scheduler(scheduler)
     root = jsbsim_root()
     scenario_path = resolve_scenario_path(scenario, root / "scripts")
     config = TuneConfig(

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import struct
+import zlib
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from io import BytesIO
@@ -21,6 +22,7 @@ import numpy as np
 import pandas as pd
 import zstandard
 from mcap.data_stream import ReadDataStream
+from mcap.exceptions import EndOfFile
 from mcap.opcode import Opcode
 from mcap.records import Channel, Chunk, Metadata, Schema
 
@@ -71,6 +73,7 @@ class _Scan:
     data: dict[int, list[bytes]] = field(default_factory=dict)
     footer: bool = False
     truncated: bool = False
+    damage: list[str] = field(default_factory=list)
 
     def topics(self) -> dict[str, Channel]:
         return {c.topic: c for c in self.channels.values()}
@@ -96,41 +99,190 @@ def _record(cls: Any, body: bytes | memoryview) -> Any:
 
 
 def _scan(blob: bytes, wanted: Iterable[str] | None) -> _Scan:
-    """Walk the records; collect metadata, channels, and the messages of the wanted topics."""
+    """Walk the records; collect metadata, channels, and the messages of the wanted topics.
+
+    Every chunk's CRC is checked (a chunk that does not decompress counts as damaged too), then
+    the data-section and summary CRCs. A damaged chunk is skipped and the walk goes on; a record
+    whose length field is damaged is skipped by searching for the next chunk whose CRC holds, so
+    ``allow_partial`` keeps every readable chunk before and after the damage. ``scan.damage`` says
+    what was found (the first entry is the one reported).
+    """
     scan = _Scan()
     wanted_topics = None if wanted is None else set(wanted)
     wanted_ids: set[int] = set()
     view = memoryview(blob)
     offset = len(MCAP_MAGIC)
     end = len(blob)
-    try:
-        while True:
-            if offset + 9 > end:
-                scan.truncated = True
+    finished = _ends_with_footer(blob)  # the writer got to the end: damage is corruption
+    in_summary = False
+    summary_defs: list[tuple[int, memoryview]] = []
+    while True:
+        if offset + 9 > end:
+            scan.truncated = True
+            break
+        start = offset
+        opcode, length = _RECORD_HEADER.unpack_from(blob, offset)
+        body = offset + 9
+        offset = body + length
+        if offset > end or not _KNOWN_OPCODE_MIN <= opcode <= _KNOWN_OPCODE_MAX:
+            if not finished and offset > end and _KNOWN_OPCODE_MIN <= opcode <= _KNOWN_OPCODE_MAX:
+                scan.truncated = True  # the writer died inside this record
                 break
-            opcode, length = _RECORD_HEADER.unpack_from(blob, offset)
-            body = offset + 9
-            offset = body + length
-            if offset > end:
-                scan.truncated = True
+            scan.damage.append(f"damaged record at offset {start}")
+            resume = _next_good_chunk(blob, start + 1)
+            if resume is None:
+                scan.truncated = not finished
                 break
+            offset = resume
+            continue
+        try:
             if opcode == Opcode.CHUNK:
+                if in_summary:
+                    continue
                 chunk = _record(Chunk, view[body:offset])
-                _scan_chunk(scan, _chunk_bytes(chunk), wanted_topics, wanted_ids)
+                data = _checked_chunk_bytes(chunk, start)
+                _scan_chunk(scan, data, wanted_topics, wanted_ids)
             elif opcode == Opcode.MESSAGE:
-                _add_message(scan, blob, body, offset, wanted_ids)
+                if not in_summary:
+                    _add_message(scan, blob, body, offset, wanted_ids)
             elif opcode in (Opcode.CHANNEL, Opcode.SCHEMA):
-                _add_definition(scan, opcode, view[body:offset], wanted_topics, wanted_ids)
+                if in_summary:  # repeated there; used if the data section's copy is damaged
+                    summary_defs.append((opcode, view[body:offset]))
+                else:
+                    _add_definition(scan, opcode, view[body:offset], wanted_topics, wanted_ids)
             elif opcode == Opcode.METADATA:
-                record = _record(Metadata, view[body:offset])
-                scan.metadata.setdefault(record.name, dict(record.metadata))
+                if not in_summary:
+                    record = _record(Metadata, view[body:offset])
+                    scan.metadata.setdefault(record.name, dict(record.metadata))
+            elif opcode == Opcode.DATA_END:
+                in_summary = True
+                (crc,) = struct.unpack_from("<I", blob, body) if length >= 4 else (0,)
+                if crc and not scan.damage and zlib.crc32(view[:start]) != crc:
+                    scan.damage.append("CRC mismatch in the data section")  # outside the chunks
             elif opcode == Opcode.FOOTER:
-                scan.footer = blob[offset : offset + len(MCAP_MAGIC)] == MCAP_MAGIC
-                scan.truncated = not scan.footer
+                if _check_footer(scan, blob, start, body, offset, end):
+                    _add_missing_definitions(scan, summary_defs, wanted_topics, wanted_ids)
                 break
-    except (struct.error, ValueError, UnicodeDecodeError, zstandard.ZstdError):
-        scan.truncated = True  # a record cut short: keep what came before it
+        except _DamagedChunk as exc:
+            scan.damage.append(str(exc))
+        except (struct.error, ValueError, UnicodeDecodeError, KeyError, EndOfFile):
+            scan.damage.append(f"damaged record at offset {start}")
     return scan
+
+
+class _DamagedChunk(ValueError):
+    """A chunk whose CRC does not match, or that does not decompress."""
+
+
+#: Opcodes of the MCAP specification (0x01 Header .. 0x0F Data End); coordland writes no others.
+_KNOWN_OPCODE_MIN, _KNOWN_OPCODE_MAX = 0x01, 0x0F
+#: Footer record: opcode, length 20, summary start, summary offset start, summary CRC.
+_FOOTER = struct.Struct("<BQQQI")
+#: Chunk body up to the compression string: start time, end time, uncompressed size, CRC.
+_CHUNK_HEAD = struct.Struct("<QQQII")
+
+
+def _ends_with_footer(blob: bytes) -> bool:
+    """The file ends in a footer record and the closing magic (at most one byte of it damaged):
+    its writer finished, so anything wrong inside is corruption, not a cut-short file."""
+    tail = len(blob) - len(MCAP_MAGIC) - _FOOTER.size
+    if tail < len(MCAP_MAGIC):
+        return False
+    opcode, length = _RECORD_HEADER.unpack_from(blob, tail)
+    magic_ok = sum(a != b for a, b in zip(blob[-len(MCAP_MAGIC) :], MCAP_MAGIC, strict=True)) <= 1
+    return magic_ok and (opcode == Opcode.FOOTER or length == _FOOTER.size - 9)
+
+
+def _check_footer(
+    scan: _Scan, blob: bytes, start: int, body: int, end_of_record: int, end: int
+) -> bool:
+    """Check the footer and the summary CRC; True if the summary section can be trusted."""
+    if end_of_record - body != _FOOTER.size - 9:
+        scan.damage.append(f"damaged footer at offset {start}")
+        return False
+    _, _, summary_start, summary_offset_start, crc = _FOOTER.unpack_from(blob, start)
+    if blob[end_of_record : end_of_record + len(MCAP_MAGIC)] != MCAP_MAGIC:
+        if end - end_of_record >= len(MCAP_MAGIC):
+            scan.damage.append("damaged closing magic")
+        else:
+            scan.truncated = True
+            return False
+    scan.footer = True
+    if not crc:
+        return True
+    first = summary_start if summary_start else start
+    if not len(MCAP_MAGIC) <= first <= start:
+        scan.damage.append(f"damaged footer at offset {start}")
+        return False
+    # MCAP spec: the summary section and the footer up to (without) its CRC field
+    if zlib.crc32(memoryview(blob)[first : start + _FOOTER.size - 4]) != crc:
+        scan.damage.append("CRC mismatch in the summary section")
+        return False
+    return True
+
+
+def _add_missing_definitions(
+    scan: _Scan,
+    records: list[tuple[int, memoryview]],
+    wanted_topics: set[str] | None,
+    wanted_ids: set[int],
+) -> None:
+    """Schemas and channels of the (CRC-checked) summary that the data section did not yield,
+    because the chunk defining them was damaged; their messages were kept by channel id."""
+    for opcode, body in records:
+        record = _record(Schema if opcode == Opcode.SCHEMA else Channel, body)
+        if opcode == Opcode.SCHEMA and record.id not in scan.schemas:
+            scan.schemas[record.id] = record
+        elif opcode == Opcode.CHANNEL and record.id not in scan.channels:
+            scan.channels[record.id] = record
+            if wanted_topics is None or record.topic in wanted_topics:
+                wanted_ids.add(record.id)
+                scan.times.setdefault(record.id, [])
+                scan.data.setdefault(record.id, [])
+
+
+def _next_good_chunk(blob: bytes, offset: int) -> int | None:
+    """The offset of the next chunk record at or after ``offset`` that parses and whose CRC holds
+    (used to step over a record whose length field is damaged)."""
+    end = len(blob)
+    chunk_op = bytes([Opcode.CHUNK])
+    while True:
+        pos = blob.find(chunk_op, offset)
+        if pos < 0 or pos + 9 + _CHUNK_HEAD.size > end:
+            return None
+        offset = pos + 1
+        (length,) = struct.unpack_from("<Q", blob, pos + 1)
+        if length > end - pos - 9:
+            continue
+        *_, crc, name_len = _CHUNK_HEAD.unpack_from(blob, pos + 9)
+        if crc == 0 or name_len not in (0, 3, 4):
+            continue
+        records_at = pos + 9 + _CHUNK_HEAD.size + name_len
+        if records_at + 8 > end or bytes(blob[pos + 9 + _CHUNK_HEAD.size : records_at]) not in (
+            b"",
+            b"lz4",
+            b"zstd",
+        ):
+            continue
+        (records_len,) = struct.unpack_from("<Q", blob, records_at)
+        if records_at + 8 + records_len != pos + 9 + length:
+            continue
+        try:
+            _checked_chunk_bytes(_record(Chunk, memoryview(blob)[pos + 9 : pos + 9 + length]), pos)
+        except (_DamagedChunk, struct.error, ValueError, UnicodeDecodeError, EndOfFile):
+            continue
+        return pos
+
+
+def _checked_chunk_bytes(chunk: Chunk, offset: int) -> bytes:
+    """The chunk's records, decompressed; :class:`_DamagedChunk` unless its CRC matches."""
+    try:
+        data = _chunk_bytes(chunk)
+    except (ValueError, zstandard.ZstdError, RuntimeError) as exc:
+        raise _DamagedChunk(f"the chunk at offset {offset} does not decompress ({exc})") from None
+    if chunk.uncompressed_crc and zlib.crc32(data) != chunk.uncompressed_crc:
+        raise _DamagedChunk(f"CRC mismatch in the chunk at offset {offset}")
+    return data
 
 
 def _chunk_bytes(chunk: Chunk) -> bytes:
@@ -196,6 +348,11 @@ def _scan_chunk(
             if channel_id in wanted_ids:
                 times[channel_id].append(log_time)
                 blobs[channel_id].append(data[body + _MESSAGE_FIXED : offset])
+            elif (
+                channel_id not in scan.channels
+            ):  # defined in a damaged chunk: the summary may tell
+                times.setdefault(channel_id, []).append(log_time)
+                blobs.setdefault(channel_id, []).append(data[body + _MESSAGE_FIXED : offset])
         elif opcode in (Opcode.CHANNEL, Opcode.SCHEMA):
             _add_definition(scan, opcode, view[body:offset], wanted_topics, wanted_ids)
 
@@ -241,6 +398,11 @@ def _table(
 
 def _check_complete(scan: _Scan, where: str, allow_partial: bool) -> bool:
     end = scan.metadata.get("run_end", {})
+    if scan.damage:
+        if not allow_partial:
+            more = f", {len(scan.damage) - 1} more damaged place(s)" if len(scan.damage) > 1 else ""
+            raise InputError(f"{where}: corrupt ({scan.damage[0]}){more}; {PARTIAL_HINT} of it")
+        return False
     if not scan.footer:
         if not allow_partial:
             raise InputError(

@@ -28,7 +28,7 @@ from mcap.writer import LIBRARY_IDENTIFIER, CompressionType, Writer
 
 from coordland import __version__
 from coordland.errors import InputError
-from coordland.log import schemas
+from coordland.log import lock, schemas
 from coordland.log.fields import COMMAND_FIELDS, STATE_FIELDS, TOUCHDOWN_FIELDS
 from coordland.log.mcap_append import MessageAppender
 from coordland.log.scene import (
@@ -209,12 +209,15 @@ class RunLogWriter:
             raise InputError(
                 f"run log {self.partial_path}: cannot create it: {exc.strerror}"
             ) from None
+        lock.hold(self._file)  # tells a later writer that a live process owns the .partial
         self.vehicles = vehicles
         self._epoch_ns = int(epoch_ns)
         self._flush_interval_s = float(flush_interval_s)
         self._next_flush_s = self._flush_interval_s
         self._status = "open"
-        self._mcap = Writer(self._file, chunk_size=CHUNK_SIZE_BYTES, compression=COMPRESSION)
+        self._mcap = Writer(
+            self._file, chunk_size=CHUNK_SIZE_BYTES, compression=COMPRESSION, enable_data_crcs=True
+        )  # data-section CRC: the reader tells a damaged file from a cut-short one
         self._mcap.start(profile="", library=f"coordland {__version__}; {LIBRARY_IDENTIFIER}")
         self._mcap.add_metadata(RUN_METADATA, run_metadata)
         for name, data in attachments.items():
@@ -285,6 +288,7 @@ class RunLogWriter:
         return entries
 
     def _check_output(self) -> None:
+        lock.move_aside_stale(self.partial_path)  # left by a dead process: NAME.mcap.partial.N
         for existing in (self.path, self.partial_path):
             if existing.exists() or existing.is_symlink():
                 raise InputError(f"run log {existing} exists; refusing to overwrite it")
@@ -572,7 +576,9 @@ class RunLogWriter:
             self.close()
             return
         try:
-            self.abort(f"{exc_type.__name__}: {exc}")
+            kept = self.abort(f"{exc_type.__name__}: {exc}")
+            if exc is not None and hasattr(exc, "add_note"):
+                exc.add_note(f"{lock.KEPT_NOTE}{kept}")
         except Exception as err:  # keep the original exception; say that the log also failed
             if exc is not None and hasattr(exc, "add_note"):
                 exc.add_note(f"writing the aborted run log also failed: {err}")
