@@ -9,6 +9,7 @@ from pathlib import Path
 from coordland.controllers.base import Controller
 from coordland.controllers.baseline import BaselineController
 from coordland.errors import InputError
+from coordland.paramfiles import check_rmnc_layout, check_smc_values
 
 
 @dataclass(frozen=True, slots=True)
@@ -38,6 +39,7 @@ def _smc(options: ControllerOptions) -> Callable[[], Controller]:
     if options.weights is not None:
         raise InputError("controller 'smc' takes no --weights")
     params = load_smc_params(options.params or DEFAULT_PARAMS)
+    check_smc_values(params, str(options.params or DEFAULT_PARAMS))
     return lambda: SlidingModeController(params)
 
 
@@ -64,6 +66,7 @@ def _rmnc(options: ControllerOptions) -> Callable[[], Controller]:
             f"weights file {path} not found (coordland train --from RUNS... --out FILE)"
         )
     net = load_weights(path)
+    check_rmnc_layout(net, str(path))
     return lambda: RmncController(net)
 
 
@@ -75,6 +78,8 @@ def _mimetic(options: ControllerOptions) -> Callable[[], Controller]:
 
     spec = FuzzySpec.load(options.params or DEFAULT_SPEC_PATH)
     initial = load_weights(options.weights) if options.weights is not None else None
+    if initial is not None:
+        check_rmnc_layout(initial, str(options.weights))
     return lambda: MimeticController(spec, MimeticSettings(), initial)
 
 
@@ -91,4 +96,8 @@ def controller_factory(name: str, options: ControllerOptions) -> Callable[[], Co
     """A zero-argument constructor of fresh controllers (one per vehicle), options validated once."""
     if name not in CONTROLLERS:
         raise InputError(f"unknown controller {name!r}; valid: {', '.join(sorted(CONTROLLERS))}")
+    from coordland.paramfiles import check_controller_file
+
+    check_controller_file(name, "params", options.params)  # another controller's file?
+    check_controller_file(name, "weights", options.weights)
     return CONTROLLERS[name](options)

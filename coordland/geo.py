@@ -66,3 +66,17 @@ def runway_xy_m(lat_deg: float, lon_deg: float, lane: Lane) -> tuple[float, floa
     north, east = north_east_m(lat_deg, lon_deg, lane.threshold_lat_deg, lane.threshold_lon_deg)
     h = math.radians(lane.heading_deg)
     return north * math.cos(h) + east * math.sin(h), -north * math.sin(h) + east * math.cos(h)
+
+
+def off_runway(lane: Lane, x_m: float, y_m: float) -> str:
+    """Why a point (``x_m`` past the threshold along the lane, ``y_m`` from its centreline) is
+    off the lane's paved runway, or "" if it is on it."""
+    if not (math.isfinite(x_m) and math.isfinite(y_m)):
+        return "position unknown"
+    if x_m < 0.0:
+        return f"{-x_m:.0f} m before the threshold"
+    if x_m > lane.length_m:
+        return f"{x_m - lane.length_m:.0f} m past the runway end"
+    if abs(y_m) > lane.width_m / 2.0:
+        return f"{abs(y_m) - lane.width_m / 2.0:.1f} m beside the runway edge"
+    return ""

@@ -42,7 +42,8 @@ FIX_PERIOD_S = 0.2  # /V/fix at 5 Hz: enough for the Map panel
 TF_PERIOD_S = 0.05  # /tf at 20 Hz: smooth 3D panel
 
 STATUS_FLYING = "flying"
-END_REASONS = ("landed", "crash", "divergence", "envelope exit", "time limit")
+#: "off runway": on its wheels and slowed, but the touchdown or the roll-out left the paved lane
+END_REASONS = ("landed", "crash", "off runway", "divergence", "envelope exit", "time limit")
 
 
 @dataclass(frozen=True, slots=True)
@@ -66,6 +67,7 @@ class Flight:
     status: str = STATUS_FLYING
     reason: str = ""
     touchdown_t_s: float | None = None
+    off_runway: str = ""  # why the touchdown point was off the runway ("" on it)
     ground_since_s: float | None = None
     raw: list[float] = field(default_factory=list)  # the state read at the last controller step
     allocator: PitchAllocator | None = None
@@ -486,7 +488,11 @@ def _check_state(
         if f.ground_since_s is None:
             f.ground_since_s = t_s
         if t_s - f.ground_since_s >= ON_GROUND_S and raw[V.I_VG] * V.FPS_TO_KTS < SLOWED_KTS:
-            _finish(f, "landed", f"on the runway below {SLOWED_KTS:g} kt", log, t_s)
+            off = f.off_runway or geo.off_runway(f.vehicle.lane, raw[V.I_X], raw[V.I_Y])
+            if off:  # never "landed: on the runway" for a touchdown in the grass
+                _finish(f, "off runway", f"stopped below {SLOWED_KTS:g} kt, {off}", log, t_s)
+            else:
+                _finish(f, "landed", f"on the runway below {SLOWED_KTS:g} kt", log, t_s)
             return
     _check_envelope(f, raw, env, log, t_s)
 
@@ -502,6 +508,10 @@ def _touchdown(f: Flight, env: dict[str, float], log: RunLogWriter, t_s: float) 
     )
     log.event(t_s, "INFO", f"touchdown: sink {sink:.2f} ft/s, {raw[V.I_X]:.0f} m past threshold, "
               f"{raw[V.I_Y]:+.1f} m from centreline", veh.name)  # fmt: skip
+    off = geo.off_runway(veh.lane, raw[V.I_X], raw[V.I_Y])
+    if off:
+        f.off_runway = f"touched down {off}"
+        log.event(t_s, "WARNING", f"touchdown off the runway: {off}", veh.name)
     if sink > env["max_sink_rate_fps"]:
         _finish(f, "crash", f"excessive sink rate {sink:.1f} ft/s at touchdown", log, t_s)
 

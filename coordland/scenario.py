@@ -15,6 +15,7 @@ import tomllib
 from coordland.coordination import CoordinationConfig, coordination_from_table
 from coordland.errors import InputError
 from coordland.geo import Lane, lane_offset
+from coordland.ranges import check_epoch, check_scenario, check_vehicle_name
 
 DEFAULT_SCENARIO = "three_ship.toml"
 NAME_CHARS = set("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-")
@@ -161,9 +162,9 @@ def load_scenario(path: Path, scripts_dir: Path) -> Scenario:
         raise InputError(
             f"{where}: epoch {epoch_raw!r} is not an ISO 8601 time with zone: {exc}"
         ) from None
-    epoch_ns = int(epoch.timestamp()) * 1_000_000_000
     w = f"{where} [scenario]"
     duration = _number(sc, "duration_s", w, positive=True)
+    epoch_ns = check_epoch(epoch, epoch_raw, duration, w)  # whole seconds, 1970 .. 2262
     fdm_rate = _number(sc, "fdm_rate_hz", w, positive=True, default=120.0)
     ctrl_rate = _number(sc, "controller_rate_hz", w, positive=True, default=40.0)
     ratio = fdm_rate / ctrl_rate
@@ -213,9 +214,7 @@ def load_scenario(path: Path, scripts_dir: Path) -> Scenario:
         if not isinstance(v, dict):
             raise InputError(f"{w}: not a table")
         _check_keys(v, {"name", "script", "lane"}, w)
-        vname = v.get("name")
-        if not isinstance(vname, str) or not vname or set(vname) - NAME_CHARS:
-            raise InputError(f"{w}: 'name' must be letters, digits, '_' or '-', got {vname!r}")
+        vname = check_vehicle_name(v.get("name"), w)  # what the log writer accepts
         script = v.get("script")
         if not isinstance(script, str):
             raise InputError(f"{w}: 'script' must be a file name in scripts/")
@@ -260,7 +259,7 @@ def load_scenario(path: Path, scripts_dir: Path) -> Scenario:
             f"{where}: [coordination] rate_hz ({coordination.rate_hz:g}) must divide "
             f"controller_rate_hz ({ctrl_rate:g}) into a whole number"
         )
-    return Scenario(
+    scenario = Scenario(
         coordination=coordination,
         name=name,
         path=path,
@@ -274,6 +273,8 @@ def load_scenario(path: Path, scripts_dir: Path) -> Scenario:
         controller=controller,
         envelope={**DEFAULT_ENVELOPE, **envelope},
     )
+    check_scenario(scenario, where)  # every number in its physical range
+    return scenario
 
 
 #: Envelope limits that end a vehicle's flight with "envelope exit" (airborne only where noted).

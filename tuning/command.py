@@ -55,6 +55,10 @@ def tune_main(
         from coordland.scheduler import check_scheduler
 
         scheduler = check_scheduler(scheduler)
+    from coordland.paramfiles import check_controller_file, check_tune_bounds
+
+    check_controller_file(controller, "params", params)  # another controller's file?
+    check_tune_bounds(bounds)
     root = jsbsim_root()
     scenario_path = resolve_scenario_path(scenario, root / "scripts")
     config = TuneConfig(
