@@ -41,7 +41,7 @@ SCENARIO_RANGES: dict[str, Range] = {
 }
 RUNWAY_RANGES: dict[str, Range] = {
     "elevation_ft": (-1500.0, 15000.0, "airports lie between the Dead Sea and 14 500 ft"),
-    "length_m": (500.0, 6000.0, "runways for jets are 0.5 .. 5.5 km long"),
+    "length_m": (900.0, 6000.0, "a Citation-class jet needs ~0.9 km to land; none is > 5.5 km"),
     "width_m": (10.0, 100.0, "runways are 18 .. 80 m wide"),
     "lane_spacing_m": (10.0, 10000.0, "parallel runways, at least a runway width apart"),
 }
