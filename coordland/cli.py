@@ -235,7 +235,11 @@ def cmd_mc(args: argparse.Namespace) -> int:
 
     root = jsbsim_root()  # validate everything here, before any child starts
     scenario_path = resolve_scenario_path(args.scenario, root / "scripts")
-    controller = args.controller or load_scenario(scenario_path, root / "scripts").controller
+    scenario = load_scenario(scenario_path, root / "scripts")
+    controller = args.controller or scenario.controller
+    from coordland.preflight import check_jsbsim_files
+
+    check_jsbsim_files(scenario, root)  # a broken aircraft file: one line here, not per child
     controller_factory(controller, ControllerOptions(
         Path(config.params) if config.params else None, Path(config.weights) if config.weights else None
     ))  # fmt: skip

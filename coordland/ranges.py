@@ -22,6 +22,7 @@ if TYPE_CHECKING:
 __all__ = [
     "COORDINATION_RANGES",
     "ENVELOPE_RANGES",
+    "PROPERTY_RANGES",
     "RUNWAY_RANGES",
     "SCENARIO_RANGES",
     "VEHICLE_NAME",
@@ -71,6 +72,12 @@ COORDINATION_RANGES: dict[str, Range] = {
     "freeze_below_ft": (0.0, 5000.0, "a height in the approach"),
     "glideslope_deg": (1.0, 6.0, "ILS glide paths are 2.5 .. 3.5 deg, steep approaches to 5.5"),
     "tch_ft": (0.0, 200.0, "threshold crossing heights are ~50 ft"),
+}
+#: Properties the shipped systems set with ``<property value=...>`` that have a physical range
+#: (systems/autoland.xml: the baseline's glide path when the coordination layer is off).
+PROPERTY_RANGES: dict[str, Range] = {
+    "ap/glideslope/angle-deg": COORDINATION_RANGES["glideslope_deg"],
+    "ap/glideslope/tch-ft": COORDINATION_RANGES["tch_ft"],
 }
 #: An in-trail slot: a vehicle lands up to this many seconds before or after the others.
 MAX_TIME_OFFSET_S = 1800.0

@@ -17,6 +17,7 @@ from coordland import props as P
 from coordland.errors import InputError
 from coordland.geo import Lane
 from coordland.jsbsim_inputs import ScriptFiles, validate_script
+from coordland.jsbsim_load import load_script
 from coordland.model import VehicleModel, vehicle_model
 
 RAD_TO_DEG = 180.0 / math.pi
@@ -55,10 +56,7 @@ class Vehicle:
         fdm = jsbsim.FGFDMExec(str(root_dir), None)
         fdm.set_debug_level(0)
         self.fdm = fdm
-        if not fdm.load_script(str(script)):
-            raise InputError(
-                f"vehicle {name}: JSBSim could not load script {script} (aircraft or IC file missing?)"
-            )
+        load_script(fdm, name, self.files)  # JSBSim's own exceptions: one line naming the file
         dt = fdm.get_delta_t()
         if abs(dt - fdm_dt_s) > 1e-9:
             raise InputError(

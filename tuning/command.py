@@ -61,6 +61,10 @@ def tune_main(
     check_tune_bounds(bounds)
     root = jsbsim_root()
     scenario_path = resolve_scenario_path(scenario, root / "scripts")
+    from coordland.preflight import check_jsbsim_files
+    from coordland.scenario import load_scenario
+
+    check_jsbsim_files(load_scenario(scenario_path, root / "scripts"), root)
     config = TuneConfig(
         controller=controller, scenario=scenario_path, seed=seed, sim_seed=sim_seed,
         pop_size=pop_size, n_gen=n_gen, bounds=bounds, base_params=params,

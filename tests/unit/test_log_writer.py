@@ -304,13 +304,21 @@ def test_abort_returns_the_partial_path(tmp_path: Path) -> None:
     assert log.close() == tmp_path / "run.mcap.partial"
 
 
-@pytest.mark.parametrize("existing", ["run.mcap", "run.mcap.partial"])
-def test_existing_output_is_not_overwritten(tmp_path: Path, existing: str) -> None:
-    (tmp_path / existing).write_bytes(b"precious")
+def test_existing_output_is_not_overwritten(tmp_path: Path) -> None:
+    (tmp_path / "run.mcap").write_bytes(b"precious")
     with pytest.raises(InputError, match="exists; refusing to overwrite"):
         RunLogWriter(tmp_path / "run.mcap", vehicles=["a1"], metadata={})
-    assert (tmp_path / existing).read_bytes() == b"precious"
-    assert sorted(p.name for p in tmp_path.iterdir()) == [existing]
+    assert (tmp_path / "run.mcap").read_bytes() == b"precious"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run.mcap"]
+
+
+def test_a_partial_nobody_writes_is_moved_aside_not_overwritten(tmp_path: Path) -> None:
+    """Issue 12: a .partial whose writer is gone (no lock held) no longer blocks the run; it is
+    kept, byte for byte, as run.mcap.partial.1 (tests/unit/test_stale_partial.py has the rest)."""
+    (tmp_path / "run.mcap.partial").write_bytes(b"precious")
+    RunLogWriter(tmp_path / "run.mcap", vehicles=["a1"], metadata={}).close()
+    assert (tmp_path / "run.mcap.partial.1").read_bytes() == b"precious"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run.mcap", "run.mcap.partial.1"]
 
 
 def test_unusable_output_folder(tmp_path: Path) -> None:
