@@ -9,6 +9,7 @@ import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from coordland import __version__
 from coordland.argtypes import file_stem, nonnegative_float, positive_float, positive_int, seed
@@ -374,7 +375,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     png = out_path.with_suffix(".png")
     if args.plot and png.exists():
         raise InputError(f"{png} exists; refusing to overwrite it")
-    result = run_scenario(scenario, make, args.controller, options)
+    result = _fly(run_scenario, scenario, make, args.controller, options)
     run = read_run(result.path)
     metrics = compute_metrics(run)
     if args.json:
@@ -383,12 +384,34 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(f"run: {result.path}  end: {result.end_reason}  simulated {result.sim_time_s:.1f} s")
         print(run_summary(metrics))
     if args.plot:
+        from coordland.atomic import atomic_paths
         from coordland.plots import plot_run
 
-        print(f"wrote {plot_run(run, png)}")
+        with atomic_paths([png]) as (png_tmp,):  # never a half-written figure
+            plot_run(run, png_tmp)
+        print(f"wrote {png}")
     if args.check and not all(v.landed for v in metrics.vehicles.values()):
         return 1
     return 0
+
+
+def _fly(run_scenario: Any, scenario: Any, make: Any, controller: str, options: Any) -> Any:
+    """``run_scenario``, with a write error (full disk, file system gone read-only) as one line
+    saying what is kept: the chunks flushed before it, in NAME.mcap.partial."""
+    from coordland.atomic import WRITE_ERRNOS, describe_write_error
+
+    partial = options.out_path.with_name(options.out_path.name + ".partial")
+    try:
+        return run_scenario(scenario, make, controller, options)
+    except OSError as exc:
+        if exc.errno not in WRITE_ERRNOS:
+            raise
+        kept = (
+            f"; what was written before is kept in {partial} (read it with --allow-partial)"
+            if partial.exists() and partial.stat().st_size > 0
+            else ""
+        )
+        raise InputError(describe_write_error(exc, partial) + kept) from None
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -412,6 +435,13 @@ def _main(argv: Sequence[str] | None) -> int:
     except BrokenPipeError:  # e.g. `coordland metrics RUN.mcap | head`
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
+    except OSError as exc:  # a write the disk refused (full, read-only, ...): one line, exit 2
+        from coordland.atomic import WRITE_ERRNOS, describe_write_error
+
+        if exc.errno not in WRITE_ERRNOS:
+            raise
+        sys.stderr.write(f"coordland: error: {describe_write_error(exc)}\n")
+        return 2
     except KeyboardInterrupt as exc:
         from coordland.signals import EXIT_SIGINT, EXIT_SIGTERM, Terminated
 

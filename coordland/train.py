@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from coordland.atomic import atomic_paths
 from coordland.controllers.rmnc.network import RoughNetConfig, save_weights
 from coordland.controllers.rmnc.train import TrainResult, plot_training, train_lm
 from coordland.errors import InputError
@@ -82,6 +83,7 @@ def train(options: TrainOptions) -> TrainResult:
         x, y, config, epochs=options.epochs, seed=options.seed, data_sources=options.runs,
         command=command,
     )  # fmt: skip
-    save_weights(result.net, out)
-    plot_training(result, png)
+    with atomic_paths([out, png]) as (out_tmp, png_tmp):  # both or neither, never half-written
+        save_weights(result.net, out_tmp)
+        plot_training(result, png_tmp)
     return result

@@ -10,6 +10,7 @@ from typing import Any
 
 import pandas as pd
 
+from coordland.atomic import atomic_paths
 from coordland.errors import InputError
 
 
@@ -51,21 +52,12 @@ def write_outputs(
             raise InputError(f"metrics output {path}: already exists, refusing to overwrite")
     json_text = to_json_text(data)
     out_dir.mkdir(parents=True, exist_ok=True)
-    try:
-        with open(csv_path, "x", encoding="utf-8", newline="") as f:
+    # both files or neither, never half-written: a full disk is one line (coordland/atomic.py)
+    with atomic_paths([csv_path, json_path]) as (csv_tmp, json_tmp):
+        with open(csv_tmp, "x", encoding="utf-8", newline="") as f:
             frame.to_csv(f, index=False)
-    except FileExistsError as exc:  # created by someone else between the check and here
-        raise InputError(
-            f"metrics output {csv_path}: already exists, refusing to overwrite"
-        ) from exc
-    try:
-        with open(json_path, "x", encoding="utf-8") as f:
+        with open(json_tmp, "x", encoding="utf-8") as f:
             f.write(json_text)
-    except FileExistsError as exc:
-        csv_path.unlink()
-        raise InputError(
-            f"metrics output {json_path}: already exists, refusing to overwrite"
-        ) from exc
     return csv_path, json_path
 
 
