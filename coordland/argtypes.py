@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+from collections.abc import Callable
 
 
 def seed(text: str) -> int:
@@ -68,3 +69,30 @@ def file_stem(text: str) -> str:
     if text.endswith((".mcap", ".partial")):
         raise argparse.ArgumentTypeError(f"{text!r}: give the stem, without .mcap")
     return text
+
+
+def duration_s(text: str) -> float:
+    """A flight time limit: positive, finite, at most the scenario's own upper bound (2 h)."""
+    from coordland.ranges import SCENARIO_RANGES
+
+    value = positive_float(text)
+    hi = SCENARIO_RANGES["duration_s"][1]
+    if value > hi:
+        raise argparse.ArgumentTypeError(f"expected at most {hi:g} s, got {text!r}")
+    return value
+
+
+def int_in(lo: int, hi: int, what: str) -> Callable[[str], int]:
+    """An argparse type: an integer in [lo, hi] (``what`` says why the bound)."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+        if not lo <= value <= hi:
+            raise argparse.ArgumentTypeError(f"expected {lo} .. {hi} ({what}), got {value}")
+        return value
+
+    parse.__name__ = f"integer {lo}..{hi}"
+    return parse

@@ -12,7 +12,14 @@ from pathlib import Path
 from typing import Any
 
 from coordland import __version__
-from coordland.argtypes import file_stem, nonnegative_float, positive_float, positive_int, seed
+from coordland.argtypes import (
+    duration_s,
+    file_stem,
+    int_in,
+    nonnegative_float,
+    positive_int,
+    seed,
+)
 from coordland.errors import InputError
 from coordland.log.lock import KEPT_NOTE, move_aside_stale
 
@@ -111,7 +118,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--weights", type=Path, default=None, metavar="FILE", help="trained network (rmnc)"
     )
     run.add_argument(
-        "--duration", type=positive_float, default=None, metavar="S", help="time limit override (s)"
+        "--duration", type=duration_s, default=None, metavar="S", help="time limit override (s)"
     )
     add_progress_flag(run)
     run.add_argument(
@@ -157,11 +164,15 @@ def build_parser() -> argparse.ArgumentParser:
         "--out", type=Path, required=True, metavar="WEIGHTS", help="weights file (.json)"
     )
     tr.add_argument(
-        "--hidden", type=positive_int, default=12, help="rough neurons in the hidden layer (12)"
+        "--hidden",
+        type=int_in(1, 1000, "rough neurons"),
+        default=12,
+        help="rough neurons in the hidden layer (12)",
     )
     tr.add_argument("--combination", choices=("average", "weighted"), default="average",
                     help="combine upper/lower neurons by averaging (paper) or a trained weight")  # fmt: skip
-    tr.add_argument("--epochs", type=positive_int, default=300, help="maximum LM epochs (300)")
+    tr.add_argument("--epochs", type=int_in(1, 100_000, "LM epochs"), default=300,
+                    help="maximum LM epochs (300)")  # fmt: skip
     tr.add_argument("--seed", type=seed, default=2)
     add_progress_flag(tr)
     tr.set_defaults(func=cmd_train)
@@ -197,7 +208,7 @@ def build_parser() -> argparse.ArgumentParser:
     mc.add_argument(
         "--wind-max-kts", type=nonnegative_float, default=10.0, help="steady wind up to this (10)"
     )
-    mc.add_argument("--turbulence", type=int, default=0, metavar="SEVERITY",
+    mc.add_argument("--turbulence", type=int_in(0, 7, "Milspec severity"), default=0, metavar="SEVERITY",
                     help="Milspec turbulence severity 0 (off) .. 7 (0)")  # fmt: skip
     mc.add_argument("--turbulence-wind-kts", type=nonnegative_float, default=15.0,
                     help="wind at 20 ft that scales the turbulence (15)")  # fmt: skip

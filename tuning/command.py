@@ -17,7 +17,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from coordland.argtypes import positive_float, positive_int
+from coordland.argtypes import duration_s, positive_float, positive_int
 from coordland.errors import InputError
 from coordland.tuning.config import PAPER_N_GEN, PAPER_POP_SIZE, TUNABLE_CONTROLLERS, TuneConfig
 from coordland.tuning.driver import GenerationStats, TuneResult, tune
@@ -115,7 +115,7 @@ def add_tune_arguments(parser: argparse.ArgumentParser) -> None:
         "--params", type=Path, default=None, metavar="FILE", help="base parameter file"
     )
     parser.add_argument(
-        "--duration", type=positive_float, default=None, metavar="S", help="flight time limit (s)"
+        "--duration", type=duration_s, default=None, metavar="S", help="flight time limit (s)"
     )
     parser.add_argument(
         "--eval-timeout",

@@ -183,3 +183,28 @@ def test_sliding_mode_values_out_of_range(tmp_path: Path, key: str, value: float
 def test_shipped_sliding_mode_files_are_inside_the_ranges() -> None:
     for path in sorted((REPO_ROOT / "controllers" / "data").glob("smc_*.json")):
         controller_factory("smc", ControllerOptions(params=path))
+
+
+@pytest.mark.parametrize(
+    ("argv", "words"),
+    [
+        (["run", "--duration", "1e9"], "at most 7200"),  # flew for ever
+        (["run", "--duration", "nan"], "positive finite"),
+        (["tune", "--controller", "smc", "--duration", "86400"], "at most 7200"),
+        (["mc", "--runs", "1", "--turbulence", "9"], "0 .. 7"),
+        (["mc", "--runs", "1", "--turbulence", "-1"], "0 .. 7"),
+        (["train", "--from", "x.mcap", "--hidden", "0"], "1 .. 1000"),
+        (["train", "--from", "x.mcap", "--hidden", "100000"], "1 .. 1000"),
+        (["train", "--from", "x.mcap", "--epochs", "0"], "1 .. 100000"),
+    ],
+)
+def test_command_line_numbers_out_of_range(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], argv: list[str], words: str
+) -> None:
+    from coordland.cli import main
+
+    out = tmp_path / ("w.json" if argv[0] == "train" else "out")
+    code = main([*argv, "--out", str(out)])
+    err = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
+    assert code == 2 and len(err) == 1 and words in err[0], err
+    assert not out.exists()
