@@ -89,9 +89,18 @@ def _open_bytes(path: Path) -> bytes:
         blob = path.read_bytes()
     except OSError as exc:
         raise InputError(f"{where}: cannot read it: {exc.strerror}") from None
-    if not blob.startswith(MCAP_MAGIC):
+    if not blob.startswith(MCAP_MAGIC) and not (
+        _near_magic(blob[: len(MCAP_MAGIC)]) and _ends_with_footer(blob)
+    ):  # a bit flipped in the opening magic of a finished file is damage, not a foreign file
         raise InputError(f"{where}: not an MCAP file (no MCAP magic at the start)")
     return blob
+
+
+def _near_magic(data: bytes) -> bool:
+    """``data`` is the MCAP magic with at most one byte damaged."""
+    if len(data) != len(MCAP_MAGIC):
+        return False
+    return sum(a != b for a, b in zip(data, MCAP_MAGIC, strict=True)) <= 1
 
 
 def _record(cls: Any, body: bytes | memoryview) -> Any:
@@ -114,6 +123,8 @@ def _scan(blob: bytes, wanted: Iterable[str] | None) -> _Scan:
     offset = len(MCAP_MAGIC)
     end = len(blob)
     finished = _ends_with_footer(blob)  # the writer got to the end: damage is corruption
+    if not blob.startswith(MCAP_MAGIC):
+        scan.damage.append("damaged opening magic at offset 0")
     in_summary = False
     summary_defs: list[tuple[int, memoryview]] = []
     while True:
@@ -189,7 +200,7 @@ def _ends_with_footer(blob: bytes) -> bool:
     if tail < len(MCAP_MAGIC):
         return False
     opcode, length = _RECORD_HEADER.unpack_from(blob, tail)
-    magic_ok = sum(a != b for a, b in zip(blob[-len(MCAP_MAGIC) :], MCAP_MAGIC, strict=True)) <= 1
+    magic_ok = _near_magic(blob[-len(MCAP_MAGIC) :])
     return magic_ok and (opcode == Opcode.FOOTER or length == _FOOTER.size - 9)
 
 

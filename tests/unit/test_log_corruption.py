@@ -126,7 +126,9 @@ def test_damaged_chunk_length_skips_to_the_next_good_chunk(log: Path) -> None:
     assert "a2" in run.touchdown  # in the last chunk, after the damage
 
 
-@pytest.mark.parametrize("where", ["metadata", "summary", "footer_crc", "magic", "opcode"])
+@pytest.mark.parametrize(
+    "where", ["metadata", "summary", "footer_crc", "magic", "opcode", "opening_magic", "header"]
+)
 def test_flips_outside_the_chunks(log: Path, where: str) -> None:
     blob = log.read_bytes()
     first_chunk = chunks(log)[0][0]
@@ -142,6 +144,12 @@ def test_flips_outside_the_chunks(log: Path, where: str) -> None:
     elif where == "magic":
         offset = len(blob) - 3
         expected = "damaged closing magic"
+    elif where == "opening_magic":
+        offset = 3
+        expected = "damaged opening magic at offset 0"
+    elif where == "header":
+        offset = blob.index(b"coordland")  # the library string of the MCAP header record
+        expected = "CRC mismatch in the data section"
     else:
         offset = first_chunk  # the chunk's opcode: no longer a chunk record
         expected = "corrupt ("
