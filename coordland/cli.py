@@ -333,6 +333,9 @@ def cmd_compare(args: argparse.Namespace) -> int:
     out_dir = _out_dir(args.out)
     makers = {n: controller_factory(n, ControllerOptions()) for n in names}
     paths = {n: out_dir / f"{scenario.name}_{n}_s{args.seed}.mcap" for n in names}
+    for p in paths.values():  # a .partial of a dead process is moved aside (and said so)
+        if not p.exists():
+            move_aside_stale(p.with_name(p.name + ".partial"))
     for p in paths.values():
         if p.exists() or p.with_name(p.name + ".partial").exists():
             raise InputError(f"{p} exists; refusing to overwrite it (choose another --out)")

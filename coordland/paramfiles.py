@@ -97,14 +97,24 @@ def check_controller_file(controller: str, flag: str, path: Path | None) -> None
     )
 
 
-def check_tune_bounds(path: Path | None) -> None:
-    """InputError if ``tune --bounds`` is given a recognisably different kind of file."""
+def check_tune_bounds(path: Path | None, controller: str | None = None) -> None:
+    """InputError if ``tune --bounds`` is given a recognisably different kind of file, or the
+    bounds of another controller."""
     if path is None:
         return
     found = identify(Path(path))
     if found is not None and found != "bounds":
         what, use = KINDS[found]
         raise InputError(f"--bounds {path}: this is {what} (for {use}), not a tuning bounds file")
+    if found == "bounds" and controller is not None:
+        try:
+            owner = json.loads(Path(path).read_text(encoding="utf-8")).get("controller")
+        except (OSError, ValueError, AttributeError):
+            return  # the tuner's own loader reports an unreadable file
+        if isinstance(owner, str) and owner and owner != controller:
+            raise InputError(
+                f"--bounds {path}: these are the bounds of --controller {owner}, not {controller}"
+            )
 
 
 def check_rmnc_layout(net: Any, source: str) -> None:

@@ -58,7 +58,7 @@ def tune_main(
     from coordland.paramfiles import check_controller_file, check_tune_bounds
 
     check_controller_file(controller, "params", params)  # another controller's file?
-    check_tune_bounds(bounds)
+    check_tune_bounds(bounds, controller)
     root = jsbsim_root()
     scenario_path = resolve_scenario_path(scenario, root / "scripts")
     from coordland.preflight import check_jsbsim_files
