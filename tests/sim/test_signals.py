@@ -105,3 +105,27 @@ def test_bad_names_are_refused(
     lines = [ln for ln in err.splitlines() if ln.strip()]
     assert code == 2 and len(lines) == 1 and "--name" in lines[0] and words in lines[0], err
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.slow  # children take a while to start on a loaded machine
+@pytest.mark.parametrize("command", ["mc", "tune"])
+def test_sigterm_stops_a_batch_with_one_line(tmp_path: Path, command: str) -> None:
+    """A batch's parent gets SIGTERM while children fly: it stops them, says so once, 143."""
+    out = tmp_path / "out"
+    argv = {
+        "mc": ["mc", "--runs", "4", "--out", str(out), "--no-progress"],
+        "tune": ["tune", "--controller", "smc", "--pop", "4", "--generations", "2", "--out",
+                 str(out), "--quiet", "--duration", "200"],
+    }[command]  # fmt: skip
+    proc = subprocess.Popen([sys.executable, "-m", "coordland.cli", *argv],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not any(out.rglob("*.mcap.partial")):
+        assert proc.poll() is None, proc.communicate()
+        time.sleep(0.2)
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert proc.returncode == 143, err
+    assert len(lines) == 1 and "terminated (SIGTERM)" in lines[0] and "Traceback" not in err, err
