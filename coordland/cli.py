@@ -437,6 +437,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _main(argv: Sequence[str] | None) -> int:
     parser = build_parser()
+    args = None
     try:
         try:
             args = parser.parse_args(argv)
@@ -454,7 +455,9 @@ def _main(argv: Sequence[str] | None) -> int:
 
         if exc.errno not in WRITE_ERRNOS:
             raise
-        sys.stderr.write(f"coordland: error: {describe_write_error(exc)}\n")
+        out = getattr(args, "out", None)  # a write error without a file name: say which output
+        where = exc.filename or (f"a file in --out {out}" if out is not None else None)
+        sys.stderr.write(f"coordland: error: {describe_write_error(exc, where)}\n")
         return 2
     except KeyboardInterrupt as exc:
         from coordland.signals import EXIT_SIGINT, EXIT_SIGTERM, Terminated

@@ -243,3 +243,20 @@ def test_mc_on_a_full_disk(
         if summary.exists():  # whole or absent
             json.loads(summary.read_text())
         no_temporaries(disk.path)
+
+
+@pytest.mark.slow  # four evaluations in child processes
+@pytest.mark.parametrize("how", HOWS)
+def test_tune_on_a_full_disk(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str], how: str
+) -> None:
+    for disk in make_disk(tmp_path, monkeypatch, how, 1 << 15 if how == "tmpfs" else 3000):
+        out = disk.path / "t"
+        argv = ["tune", "--controller", "smc", "--pop", "4", "--generations", "1", "--out",
+                str(out), "--quiet", "--duration", "5"]  # fmt: skip
+        line = one_line(capsys, argv)
+        assert "No space left on device" in line or "cannot" in line, line
+        for name in ("knee.json", "front.csv"):
+            if (out / name).exists():  # whole or absent
+                assert (out / name).stat().st_size > 0
+        no_temporaries(disk.path)
