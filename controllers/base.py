@@ -68,12 +68,15 @@ class PitchCommand:
     ``dcm`` (a pitching-moment coefficient increment over the present deflections, e.g. the
     sliding-mode law's demand) the allocator produces that moment and the pair is only the
     preferred point it pulls toward. ``None`` for both deflections means "the JSBSim-native
-    baseline autoland is in command".
+    baseline autoland is in command". ``thrust_lbs`` (total over the engines) is a thrust
+    command for controllers that command the engines (u = [F, M], paper Eq. 16: the SMC);
+    ``None`` leaves the throttles to the JSBSim autothrottle.
     """
 
     elevator_deg: float | None
     tvc_deg: float | None
     dcm: float | None = None
+    thrust_lbs: float | None = None
 
 
 @runtime_checkable

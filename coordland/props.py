@@ -57,6 +57,9 @@ PITCH_MODE = "ap/pitch-mode"  # 0: JSBSim baseline drives the pitch actuators; 1
 EXT_ELEVATOR_CMD_DEG = "fcs/ext/elevator-cmd-deg"  # used when pitch-mode = 1
 EXT_TVC_CMD_DEG = "fcs/ext/tvc-cmd-deg"  # used when pitch-mode = 1
 SPEED_CMD_KTS = "ap/speed-cmd-kts"  # autothrottle target, calibrated airspeed
+THROTTLE_MODE = "ap/throttle-mode"  # 0: autothrottle / pilot throttle; 1: external
+EXT_THROTTLE_CMD_NORM = "fcs/ext/throttle-cmd-norm"  # both throttles when throttle-mode = 1
+THROTTLE_TRIM_NORM = "fcs/throttle-cmd-norm[0]"  # engine 0's trimmed (pilot) throttle
 HDOT_SOURCE = "ap/hdot-source"  # 0: internal glide-slope guidance; 1: external ap/ext/...
 EXT_HDOT_CMD_FPS = "ap/ext/hdot-cmd-fps"
 

@@ -72,6 +72,7 @@ class Flight:
     command: tuple = ()  # the /V/command values of the last controller step
     coordination_encoder: RowEncoder | None = None
     guidance: Guidance | None = None  # the coordination layer's last references (held)
+    thrust_commanded: bool = False  # the controller, not the autothrottle, sets the throttles
 
 
 @dataclass(frozen=True, slots=True)
@@ -409,6 +410,9 @@ def _apply(f: Flight, cmd: PitchCommand, raw: list[float], t_s: float, dt_s: flo
     """Send a controller's request through the allocator to the actuators (baseline: to JSBSim's
     own autoland), and keep the /V/command record of what was asked and what was given."""
     veh = f.vehicle
+    if cmd.thrust_lbs is not None or f.thrust_commanded:  # u = [F, M]: the engines (Eq. 16)
+        veh.command_thrust(cmd.thrust_lbs)
+        f.thrust_commanded = cmd.thrust_lbs is not None
     if cmd.elevator_deg is None or cmd.tvc_deg is None:
         veh.command_pitch(None, None)
         e, t = raw[V.I_ELEV], raw[V.I_TVC]

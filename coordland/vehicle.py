@@ -99,6 +99,11 @@ class Vehicle:
         self._ext_tvc = n(P.EXT_TVC_CMD_DEG)
         self._ext_hdot = n(P.EXT_HDOT_CMD_FPS)
         self._speed_cmd = n(P.SPEED_CMD_KTS)
+        self._throttle_mode = n(P.THROTTLE_MODE)
+        self._ext_throttle = n(P.EXT_THROTTLE_CMD_NORM)
+        # the trimmed point calibrates the thrust -> throttle map of command_thrust
+        self.throttle_trim_norm = n(P.THROTTLE_TRIM_NORM).get_double_value()
+        self.thrust_trim_lbs = sum(node.get_double_value() for node in self._thrust_nodes)
 
     def _node(self, name: str) -> jsbsim.FGPropertyNode:
         node = self._pm.get_node(name)
@@ -158,6 +163,22 @@ class Vehicle:
             self._pitch_mode.set_double_value(1.0)
             self._ext_elev.set_double_value(elevator_deg)
             self._ext_tvc.set_double_value(tvc_deg)
+
+
+    def command_thrust(self, thrust_lbs: float | None) -> None:
+        """A total-thrust command of a controller that commands the engines, or None for the
+        autothrottle. The throttle comes from JSBSim's turbine law at steady state, thrust
+        growing with the square of the normalised N2 that follows the throttle
+        (FGTurbine: T = T_idle + (T_mil - T_idle) N2_norm^2), calibrated at the trimmed point
+        with idle thrust neglected: throttle = throttle_trim * sqrt(F / T_trim). The controller
+        closes its own loop on what that gives (the map is not exact)."""
+        if thrust_lbs is None:
+            self._throttle_mode.set_double_value(0.0)
+            return
+        ratio = max(thrust_lbs, 0.0) / max(self.thrust_trim_lbs, 1.0)
+        throttle = min(1.0, self.throttle_trim_norm * math.sqrt(ratio))
+        self._throttle_mode.set_double_value(1.0)
+        self._ext_throttle.set_double_value(throttle)
 
 
 FPS_TO_KTS = 3600.0 / 6076.11549  # 1 kt = 1852 m/h = 6076.115 ft/h

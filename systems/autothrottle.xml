@@ -17,12 +17,19 @@
     Retard: in the flare (ap/flare-active) and after touchdown the target is idle (0).
   The throttle then passes a 0.5 /s rate limiter (the engine adds its own spool lag).
   Disengaged: each throttle follows its own fcs/throttle-cmd-norm[i] (through the limiter).
+  External (ap/throttle-mode = 1): a controller that commands the engines itself (the
+    sliding-mode controller's thrust F, paper Eq. 16) sets fcs/ext/throttle-cmd-norm; both
+    throttles follow it through the same rate limiter, and the speed hold above is off (its
+    integrator reset). The mode switch wins over the retard: the controller decides the thrust
+    until it hands back (mode 0, e.g. on the runway).
 -->
 <system name="autothrottle">
   <property value="115.0"> ap/speed-cmd-kts </property>
   <property value="0.05"> ap/autothrottle/kp-per-kt </property>
   <property value="0.01"> ap/autothrottle/ki-per-kt-s </property>
   <property value="30.0"> ap/autothrottle/retard-height-ft </property>
+  <property value="0"> ap/throttle-mode </property>
+  <property value="0"> fcs/ext/throttle-cmd-norm </property>
 
   <channel name="autothrottle">
     <fcs_function name="ap/autothrottle/speed-error-kts">
@@ -48,6 +55,7 @@
     <switch name="ap/autothrottle/int-trigger">
       <default value="0"/>
       <test value="-1"> ap/autoland-engage == 0 </test>
+      <test value="-1"> ap/throttle-mode == 1 </test>
       <test value="1"> ap/autothrottle/retard == 1 </test>
       <test value="1"> simulation/dt lt 0.000001 </test>
       <test logic="AND" value="1">
@@ -81,11 +89,13 @@
     </pure_gain>
     <switch name="ap/autothrottle/target-0-norm">
       <default value="fcs/throttle-cmd-norm[0]"/>
+      <test value="fcs/ext/throttle-cmd-norm"> ap/throttle-mode == 1 </test>
       <test value="0"> ap/autothrottle/retard == 1 </test>
       <test value="ap/autothrottle/hold-norm"> ap/autoland-engage == 1 </test>
     </switch>
     <switch name="ap/autothrottle/target-1-norm">
       <default value="fcs/throttle-cmd-norm[1]"/>
+      <test value="fcs/ext/throttle-cmd-norm"> ap/throttle-mode == 1 </test>
       <test value="0"> ap/autothrottle/retard == 1 </test>
       <test value="ap/autothrottle/hold-norm"> ap/autoland-engage == 1 </test>
     </switch>

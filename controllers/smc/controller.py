@@ -1,24 +1,35 @@
-"""Sliding-mode longitudinal controller (paper section 3.3, Eq. 14-19), as a cascade.
+"""Sliding-mode longitudinal controller: paper section 3.3, Eq. 15-19, u = [F, M] (Eq. 16).
 
-Three surfaces on the paper's variables ḣ, γ and α (Eq. 17-18), each with its own λ, δ, ε
-(the nine parameters NSGA-II tunes), and the boundary-layer reaching law of Eq. 19 read as
-ṡ = -ε·tanh(s/δ) (δ: boundary-layer width). Each surface has relative degree two in its own
-virtual input, which makes the cascade well posed with the two physical inputs (the pitching
-moment here; speed is held by the autothrottle):
+Three surfaces on the paper's variables ḣ, γ and α exactly as Eq. 18 writes them, each with
+its own λ, δ, ε (the nine parameters NSGA-II tunes, section 3.4), and the boundary-layer
+reaching law of Eq. 19 read as ṡ = -ε·tanh(s/δ) (δ: boundary-layer width; docs/controllers.md
+says why). The pitching moment M goes to the allocator; the thrust F to the engines (the
+autothrottle is off while the SMC flies, systems/autothrottle.xml ``ap/throttle-mode``).
 
-1. ḣ → flight-path command. σ = ∫(ḣ - ḣ_d)dt, s_ḣ = (ḣ - ḣ_d) + λ_ḣ·σ = (d/dt + λ_ḣ)σ.
-   ḣ_c = ḣ_d - λ_ḣ·σ - ε_ḣ·tanh(s_ḣ/δ_ḣ), γ_c = asin(ḣ_c/V). If ḣ follows ḣ_c, s_ḣ = -ε tanh(s_ḣ/δ)
-   holds only at s_ḣ = 0, on which σ̇ = -λ_ḣ σ: the altitude-rate error decays.
-2. γ → angle-of-attack rate. s_γ = (γ̇ - γ̇_c) + λ_γ(γ - γ_c); with γ̈ ≈ Z_α·α̇ and
-   Z_α = q̄ S C_Lα/(m V): α̇_c = (-λ_γ(γ̇ - γ̇_c) - ε_γ tanh(s_γ/δ_γ))/Z_α, α_c = ∫α̇_c.
-3. α → pitching moment. s_α = (α̇ - α̇_c) + λ_α(α - α_c), α̇ = q - γ̇; α̈ ≈ q̇ = M/I_yy, so the
+M: a cascade of the three surfaces, each of relative degree two in its own virtual input
+(three surfaces, one moment: the paper's system is not square, see docs/controllers.md):
+
+1. ḣ -> vertical-jerk command. s_ḣ = (ḧ - ḧ_d) + λ_ḣ(ḣ - ḣ_d) (Eq. 18, third row). With the
+   jerk as virtual input, ṡ_ḣ = -ε_ḣ tanh(s_ḣ/δ_ḣ) gives h⃛_c = -λ_ḣ(ḧ - ḧ_d) - ε_ḣ tanh(s_ḣ/δ_ḣ)
+   (h⃛_d, the third derivative of the reference, taken as 0). Integrated: ḧ_c (bounded),
+   γ̇_c = ḧ_c/(V cos γ), γ̈_c = h⃛_c/(V cos γ), γ_c = ∫γ̇_c.
+2. γ -> angle-of-attack rate. s_γ = (γ̇ - γ̇_c) + λ_γ(γ - γ_c); with γ̈ ≈ Z_α·α̇ and
+   Z_α = q̄ S C_Lα/(m V): α̇_c = (γ̈_c - λ_γ(γ̇ - γ̇_c) - ε_γ tanh(s_γ/δ_γ))/Z_α, α_c = ∫α̇_c.
+3. α -> pitching moment. s_α = (α̇ - α̇_c) + λ_α(α - α_c), α̇ = q - γ̇; α̈ ≈ q̇ = M/I_yy, so the
    equivalent control plus switching gives the total moment coefficient
    C_m,req = I_yy(-λ_α(α̇ - α̇_c) - ε_α tanh(s_α/δ_α))/(q̄ S c̄), and the control part of it
-   C_m,ctrl = C_m,req - (C_m0 + C_mα α + C_mq q̂) (the model of Eq. 6, coefficients read from the
-   aircraft XML). The controller asks the allocator for the increment over the present
-   deflections' moment; the preferred point is zero deflection (least effort, J1 and J2).
+   C_m,ctrl = C_m,req - (C_m0 + C_mα α + C_mq q̂) (Eq. 6, coefficients read from the aircraft
+   XML), bounded to what ±20° of both actuators can produce. The controller asks the
+   allocator for the increment over the present deflections' moment.
 
-On the runway (weight on wheels) the JSBSim rollout law takes over (derotation, brakes).
+F: thrust on the speed error (the coordination layer's speed command). The paper's error
+vector (Eq. 17) has no speed, yet with M flying the path something must hold the energy:
+a fourth surface s_V = V - V_d (relative degree one in thrust), ṡ_V = -ε_V tanh(s_V/δ_V),
+equivalent control F = F_0 + m·V̇_des/cos α, F_0 = T - m V̇/cos α the thrust that would hold
+the present speed, low-passed (a drag observer, τ in the parameters). A named departure.
+
+ḧ, γ̇, ḣ_d's rate and V̇ come from first-order filtered differences. On the runway (weight on
+wheels) the JSBSim rollout law takes over (derotation, brakes, idle).
 """
 
 from __future__ import annotations
@@ -29,22 +40,33 @@ from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 from typing import ClassVar
 
-from coordland.controllers.allocation.effectiveness import tvc_pitch_moment_lbsft
+import numpy as np
+
+from coordland.controllers.allocation.effectiveness import (
+    pitch_effectiveness,
+    tvc_pitch_moment_lbsft,
+)
 from coordland.controllers.base import Observation, PitchCommand
 from coordland.errors import InputError
 from coordland.model import VehicleModel
 
 DEFAULT_PARAMS = Path(__file__).resolve().parents[1] / "data" / "smc_default.json"
 DEG = math.pi / 180.0
+KT_TO_FPS = 6076.11549 / 3600.0
+LIMIT_DEG = 20.0  # paper Table 2: both pitch actuators within ±20 deg
+#: Time constant of the filtered differences (ḧ, γ̇, ḣ_d rate, V̇), s. Project choice: a few
+#: controller periods, well below the slowest surface (1/λ_α = 0.25 s).
+DIFF_TAU_S = 0.1
 
 
 @dataclass(frozen=True, slots=True)
 class SmcParams:
-    """λ (1/s), δ (boundary layer) and ε (reaching gain) of each surface, paper section 3.4."""
+    """λ (1/s), δ (boundary layer) and ε (reaching gain) of each surface (paper section 3.4),
+    then the bounds of the virtual commands and the thrust channel (not tuned)."""
 
     lambda_hdot_per_s: float
-    delta_hdot_fps: float
-    epsilon_hdot_fps: float
+    delta_hdot_fps2: float
+    epsilon_hdot_fps3: float
     lambda_gamma_per_s: float
     delta_gamma_dps: float
     epsilon_gamma_dps2: float
@@ -53,12 +75,16 @@ class SmcParams:
     epsilon_alpha_dps2: float
     alpha_min_deg: float = -2.0  # limits of the α command
     alpha_max_deg: float = 12.0
-    sigma_max_ft: float = 300.0  # anti-windup of the ḣ integral
+    hddot_max_fps2: float = 6.0  # bound of the vertical-acceleration command (about 0.19 g)
+    gamma_max_abs_deg: float = 10.0  # bound of the flight-path command
+    speed_delta_kts: float = 2.0  # boundary layer of the speed surface
+    speed_epsilon_fps2: float = 1.5  # reaching gain of the speed surface (along-path accel.)
+    drag_tau_s: float = 2.0  # low-pass of the thrust-for-zero-acceleration estimate F_0
 
     NINE: ClassVar[tuple[str, ...]] = (
         "lambda_gamma_per_s", "lambda_alpha_per_s", "lambda_hdot_per_s",
-        "delta_gamma_dps", "delta_alpha_dps", "delta_hdot_fps",
-        "epsilon_gamma_dps2", "epsilon_alpha_dps2", "epsilon_hdot_fps",
+        "delta_gamma_dps", "delta_alpha_dps", "delta_hdot_fps2",
+        "epsilon_gamma_dps2", "epsilon_alpha_dps2", "epsilon_hdot_fps3",
     )  # fmt: skip
 
     def __post_init__(self) -> None:
@@ -72,7 +98,7 @@ class SmcParams:
                 raise InputError(
                     f"sliding-mode parameter {f.name} must be a finite number, got {value!r}"
                 )
-            if f.name in self.NINE and value <= 0:
+            if f.name not in ("alpha_min_deg", "alpha_max_deg") and value <= 0:
                 raise InputError(f"sliding-mode parameter {f.name} must be > 0, got {value!r}")
         if not self.alpha_min_deg < self.alpha_max_deg:
             raise InputError("sliding-mode parameters: alpha_min_deg must be < alpha_max_deg")
@@ -124,19 +150,23 @@ class SlidingModeController:
 
     def reset(self, model: VehicleModel, seed: int) -> None:
         self.m = model
-        self.sigma_ft = 0.0
+        self.prev: dict[str, float] = {}  # last values of the differentiated signals
+        self.rate: dict[str, float] = {}  # their filtered rates
+        self.hddot_c_fps2 = 0.0
+        self.gamma_c_deg: float | None = None
         self.alpha_c_deg: float | None = None
-        self.prev_gamma_deg: float | None = None
-        self.prev_gamma_c_deg: float | None = None
-        self.gamma_dot_dps = 0.0
-        self.gamma_c_dot_dps = 0.0
+        self.f0_lbs: float | None = None
         self._tel = {}
 
-    def _filter(self, previous: float | None, value: float, rate: float, dt: float) -> float:
-        if previous is None:
-            return 0.0
-        tau = 0.1  # s: first-order filter on the differentiated angles
-        return rate + (dt / (tau + dt)) * ((value - previous) / dt - rate)
+    def _rate(self, key: str, value: float, dt: float) -> float:
+        """Filtered difference d(value)/dt (0 on the first call)."""
+        previous = self.prev.get(key)
+        self.prev[key] = value
+        rate = self.rate.get(key, 0.0)
+        if previous is not None:
+            rate += (dt / (DIFF_TAU_S + dt)) * ((value - previous) / dt - rate)
+        self.rate[key] = rate
+        return rate
 
     def step(self, obs: Observation) -> PitchCommand:
         p, m, dt = self.p, self.m, obs.dt_s
@@ -144,30 +174,39 @@ class SlidingModeController:
             self._tel = {**self._tel, "on_ground": True}
             return PitchCommand(None, None)
         vt = max(obs.vt_fps, 50.0)
-        # 1. ḣ surface -> γ command
+        cos_g = max(math.cos(obs.gamma_deg * DEG), 0.5)
+        # 1. ḣ surface (Eq. 18) -> vertical-jerk command -> γ command
         e_h = obs.hdot_fps - obs.refs.hdot_d_fps
-        self.sigma_ft = max(-p.sigma_max_ft, min(p.sigma_max_ft, self.sigma_ft + e_h * dt))
-        s_h = e_h + p.lambda_hdot_per_s * self.sigma_ft
-        hdot_c = (
-            obs.refs.hdot_d_fps
-            - p.lambda_hdot_per_s * self.sigma_ft
-            - p.epsilon_hdot_fps * math.tanh(s_h / p.delta_hdot_fps)
+        hddot = self._rate("hdot", obs.hdot_fps, dt)
+        hddot_d = self._rate("hdot_d", obs.refs.hdot_d_fps, dt)
+        s_h = (hddot - hddot_d) + p.lambda_hdot_per_s * e_h
+        jerk_c = -p.lambda_hdot_per_s * (hddot - hddot_d) - p.epsilon_hdot_fps3 * math.tanh(
+            s_h / p.delta_hdot_fps2
         )
-        gamma_c = math.degrees(math.asin(max(-0.5, min(0.5, hdot_c / vt))))
+        hddot_c = self.hddot_c_fps2 + jerk_c * dt
+        if abs(hddot_c) > p.hddot_max_fps2:
+            hddot_c = math.copysign(p.hddot_max_fps2, hddot_c)
+            jerk_c = 0.0
+        self.hddot_c_fps2 = hddot_c
+        gamma_c_dot = math.degrees(hddot_c / (vt * cos_g))
+        gamma_c_ddot = math.degrees(jerk_c / (vt * cos_g))
+        if self.gamma_c_deg is None:
+            self.gamma_c_deg = obs.gamma_deg
+        gamma_c = self.gamma_c_deg + gamma_c_dot * dt
+        if abs(gamma_c) > p.gamma_max_abs_deg:
+            gamma_c = math.copysign(p.gamma_max_abs_deg, gamma_c)
+            gamma_c_dot = gamma_c_ddot = 0.0
+        self.gamma_c_deg = gamma_c
         # 2. γ surface -> α command
-        self.gamma_dot_dps = self._filter(
-            self.prev_gamma_deg, obs.gamma_deg, self.gamma_dot_dps, dt
-        )
-        self.gamma_c_dot_dps = self._filter(
-            self.prev_gamma_c_deg, gamma_c, self.gamma_c_dot_dps, dt
-        )
-        self.prev_gamma_deg, self.prev_gamma_c_deg = obs.gamma_deg, gamma_c
-        de_g = self.gamma_dot_dps - self.gamma_c_dot_dps
+        gamma_dot = self._rate("gamma", obs.gamma_deg, dt)
+        de_g = gamma_dot - gamma_c_dot
         s_g = de_g + p.lambda_gamma_per_s * (obs.gamma_deg - gamma_c)
         qbar = max(obs.qbar_psf, 1.0)
         z_alpha = qbar * m.wing_area_ft2 * m.coeff("CL_alpha") / (m.mass_slug * vt)  # 1/s
         alpha_c_dot = (
-            -p.lambda_gamma_per_s * de_g - p.epsilon_gamma_dps2 * math.tanh(s_g / p.delta_gamma_dps)
+            gamma_c_ddot
+            - p.lambda_gamma_per_s * de_g
+            - p.epsilon_gamma_dps2 * math.tanh(s_g / p.delta_gamma_dps)
         ) / z_alpha
         if self.alpha_c_deg is None:
             self.alpha_c_deg = obs.alpha_deg
@@ -177,7 +216,7 @@ class SlidingModeController:
             alpha_c_dot = 0.0
         self.alpha_c_deg = alpha_c
         # 3. α surface -> pitching moment
-        alpha_dot = obs.q_dps - self.gamma_dot_dps
+        alpha_dot = obs.q_dps - gamma_dot
         de_a = alpha_dot - alpha_c_dot
         s_a = de_a + p.lambda_alpha_per_s * (obs.alpha_deg - alpha_c)
         alpha_ddot = -p.lambda_alpha_per_s * de_a - p.epsilon_alpha_dps2 * math.tanh(
@@ -189,19 +228,46 @@ class SlidingModeController:
         cm_aero = (
             m.coeff("Cm0") + m.coeff("Cm_alpha") * obs.alpha_deg * DEG + m.coeff("Cm_q") * q_hat
         )
+        thrust = max(obs.thrust_lbs, 0.0)
         cm_ctrl_now = (
             m.coeff("Cm_de") * obs.elevator_deg * DEG
-            + tvc_pitch_moment_lbsft(
-                max(obs.thrust_lbs, 0.0), m.nozzle_arm_ft, -m.nozzle_z_above_ft, obs.tvc_deg * DEG
-            )
+            + tvc_pitch_moment_lbsft(thrust, m.nozzle_arm_ft, -m.nozzle_z_above_ft, obs.tvc_deg * DEG)
             / qsc
         )
-        dcm = (cm_req - cm_aero) - cm_ctrl_now
+        b = pitch_effectiveness(
+            m.coeff("Cm_de"), qbar, m.wing_area_ft2, m.chord_ft, thrust, m.nozzle_arm_ft,
+            -m.nozzle_z_above_ft, obs.tvc_deg * DEG,
+        )  # fmt: skip
+        cm_max = moment_authority(b)  # what ±20° of both actuators can produce
+        cm_ctrl = max(-cm_max, min(cm_max, cm_req - cm_aero))
+        dcm = cm_ctrl - cm_ctrl_now
+        # F: speed surface -> thrust
+        thrust_c = self._thrust(obs, vt, thrust, dt)
         self._tel = {
-            "on_ground": False, "s_hdot_fps": s_h, "s_gamma_dps": s_g, "s_alpha_dps": s_a,
-            "gamma_c_deg": gamma_c, "alpha_c_deg": alpha_c, "hdot_c_fps": hdot_c, "dcm": dcm,
+            "on_ground": False, "s_hdot_fps2": s_h, "s_gamma_dps": s_g, "s_alpha_dps": s_a,
+            "hddot_c_fps2": hddot_c, "gamma_c_deg": gamma_c, "alpha_c_deg": alpha_c, "dcm": dcm,
+            "thrust_c_lbs": thrust_c,
         }  # fmt: skip
-        return PitchCommand(0.0, 0.0, dcm)
+        return PitchCommand(0.0, 0.0, dcm, thrust_c)
+
+    def _thrust(self, obs: Observation, vt: float, thrust: float, dt: float) -> float:
+        """Thrust of the speed surface s_V = V - V_d: F = F_0 + m V̇_des / cos α."""
+        p, m = self.p, self.m
+        ratio = vt / max(obs.vc_kts * KT_TO_FPS, 1.0)  # true over calibrated airspeed
+        s_v = (obs.vc_kts - obs.refs.speed_cmd_kts) * KT_TO_FPS * ratio  # ft/s
+        vdot = self._rate("vt", obs.vt_fps, dt)
+        cos_a = max(math.cos(obs.alpha_deg * DEG), 0.5)
+        f0_now = thrust - m.mass_slug * vdot / cos_a
+        if self.f0_lbs is None:
+            self.f0_lbs = thrust  # trimmed: zero acceleration
+        self.f0_lbs += (dt / (p.drag_tau_s + dt)) * (f0_now - self.f0_lbs)
+        vdot_des = -p.speed_epsilon_fps2 * math.tanh(s_v / (p.speed_delta_kts * KT_TO_FPS))
+        return max(0.0, self.f0_lbs + m.mass_slug * vdot_des / cos_a)
 
     def telemetry(self) -> dict[str, float | bool] | None:
         return dict(self._tel) if self._tel else None
+
+
+def moment_authority(b: np.ndarray) -> float:
+    """Largest |C_m| the two pitch actuators produce within ±20 deg (linearised, B per rad)."""
+    return float(np.sum(np.abs(b))) * LIMIT_DEG * DEG
