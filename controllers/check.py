@@ -3,7 +3,11 @@
 It checks the interface (name, reset, step, telemetry), determinism (two fresh instances fed the
 same observations give identical commands and telemetry), finite output, and that every request
 lies inside the actuator limits of paper Table 2 (|δe|, |δT| <= 20 deg), on a fixed, seeded set of
-observations that spans an approach and a flare, including far-off-nominal states.
+observations that spans an approach and a flare, including far-off-nominal states. A request
+made as a pitching-moment demand (``PitchCommand.dcm``, the sliding-mode law) is inside the
+limits when the moment it asks for, ``B·u + dcm`` with ``u`` the present deflections, is one the
+two actuators can produce within ±20 deg (``|v| <= Σ|B_i|·20°``, B linearised at the
+observation); a thrust command must be finite and >= 0.
 """
 
 from __future__ import annotations
@@ -14,6 +18,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from coordland.controllers.allocation.effectiveness import pitch_effectiveness
 from coordland.controllers.base import Controller, Observation, PitchCommand, References
 from coordland.model import VehicleModel
 
@@ -29,7 +34,7 @@ def sample_observations(n: int = 400, seed: int = 12345, dt_s: float = 0.025) ->
         thrust_lbs=1500.0, elevator_deg=-2.0, tvc_deg=0.0, wow=False, x_m=-8000.0, y_m=0.0,
         refs=References(hdot_d_fps=-10.0, gamma_d_deg=-3.0, alpha_d_deg=4.0, speed_cmd_kts=115.0),
     )  # fmt: skip
-    out = []
+    out: list[Observation] = []
     for k in range(n):
         t = k * dt_s
         if k < n // 4:
@@ -66,13 +71,35 @@ def _run(
         if not hasattr(ctrl, attr):
             raise ControllerCheckError(f"controller lacks {attr!r}")
     ctrl.reset(model, 7)
-    out = []
+    out: list[tuple] = []
     for obs in observations:
         cmd = ctrl.step(obs)
         if not isinstance(cmd, PitchCommand):
             raise ControllerCheckError(f"step returned {type(cmd).__name__}, not PitchCommand")
+        _check_demand(cmd, obs, model, len(out))
         out.append((cmd.elevator_deg, cmd.tvc_deg, ctrl.telemetry()))
     return out
+
+
+def _check_demand(cmd: PitchCommand, obs: Observation, model: VehicleModel, k: int) -> None:
+    """The moment demand and the thrust command of one step (see the module doc)."""
+    if cmd.thrust_lbs is not None and not (math.isfinite(cmd.thrust_lbs) and cmd.thrust_lbs >= 0):
+        raise ControllerCheckError(f"step {k}: thrust request {cmd.thrust_lbs} is not finite >= 0")
+    if cmd.dcm is None:
+        return
+    if not math.isfinite(cmd.dcm):
+        raise ControllerCheckError(f"step {k}: non-finite moment request {cmd.dcm}")
+    b = pitch_effectiveness(
+        model.coefficients["Cm_de"], max(obs.qbar_psf, 1.0), model.wing_area_ft2, model.chord_ft,
+        max(obs.thrust_lbs, 0.0), model.nozzle_arm_ft, -model.nozzle_z_above_ft,
+        math.radians(obs.tvc_deg),
+    )  # fmt: skip
+    v = float(b[0] * math.radians(obs.elevator_deg) + b[1] * math.radians(obs.tvc_deg)) + cmd.dcm
+    v_max = float(abs(b[0]) + abs(b[1])) * math.radians(LIMIT_DEG)
+    if abs(v) > v_max * (1.0 + 1e-9):
+        raise ControllerCheckError(
+            f"step {k}: moment request {v:.4f} beyond the ±{LIMIT_DEG:g} deg authority {v_max:.4f}"
+        )
 
 
 def check_controller(

@@ -164,7 +164,6 @@ class Vehicle:
             self._ext_elev.set_double_value(elevator_deg)
             self._ext_tvc.set_double_value(tvc_deg)
 
-
     def command_thrust(self, thrust_lbs: float | None) -> None:
         """A total-thrust command of a controller that commands the engines, or None for the
         autothrottle. The throttle comes from JSBSim's turbine law at steady state, thrust

@@ -77,9 +77,9 @@ class SmcParams:
     alpha_max_deg: float = 12.0
     hddot_max_fps2: float = 6.0  # bound of the vertical-acceleration command (about 0.19 g)
     gamma_max_abs_deg: float = 10.0  # bound of the flight-path command
-    speed_delta_kts: float = 2.0  # boundary layer of the speed surface
-    speed_epsilon_fps2: float = 1.5  # reaching gain of the speed surface (along-path accel.)
-    drag_tau_s: float = 2.0  # low-pass of the thrust-for-zero-acceleration estimate F_0
+    speed_delta_kts: float = 3.0  # boundary layer of the speed surface
+    speed_epsilon_fps2: float = 1.0  # reaching gain of the speed surface (along-path accel.)
+    drag_tau_s: float = 5.0  # low-pass of the thrust-for-zero-acceleration estimate F_0
 
     NINE: ClassVar[tuple[str, ...]] = (
         "lambda_gamma_per_s", "lambda_alpha_per_s", "lambda_hdot_per_s",
@@ -231,16 +231,20 @@ class SlidingModeController:
         thrust = max(obs.thrust_lbs, 0.0)
         cm_ctrl_now = (
             m.coeff("Cm_de") * obs.elevator_deg * DEG
-            + tvc_pitch_moment_lbsft(thrust, m.nozzle_arm_ft, -m.nozzle_z_above_ft, obs.tvc_deg * DEG)
+            + tvc_pitch_moment_lbsft(
+                thrust, m.nozzle_arm_ft, -m.nozzle_z_above_ft, obs.tvc_deg * DEG
+            )
             / qsc
         )
         b = pitch_effectiveness(
             m.coeff("Cm_de"), qbar, m.wing_area_ft2, m.chord_ft, thrust, m.nozzle_arm_ft,
             -m.nozzle_z_above_ft, obs.tvc_deg * DEG,
         )  # fmt: skip
-        cm_max = moment_authority(b)  # what ±20° of both actuators can produce
-        cm_ctrl = max(-cm_max, min(cm_max, cm_req - cm_aero))
-        dcm = cm_ctrl - cm_ctrl_now
+        # the demand as the allocator sees it (B·u + dcm), bounded to what ±20° can produce
+        cm_lin_now = float(b[0] * obs.elevator_deg * DEG + b[1] * obs.tvc_deg * DEG)
+        cm_max = moment_authority(b)
+        v = max(-cm_max, min(cm_max, cm_lin_now + (cm_req - cm_aero) - cm_ctrl_now))
+        dcm = v - cm_lin_now
         # F: speed surface -> thrust
         thrust_c = self._thrust(obs, vt, thrust, dt)
         self._tel = {

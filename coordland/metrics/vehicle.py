@@ -147,6 +147,7 @@ class VehicleMetrics:
     tvc_max_abs_deg: float
     chatter_elevator_dps: float  # total variation per second in the window
     chatter_tvc_dps: float
+    chatter_q_dps2: float  # total variation of the pitch rate per second, same window
     variables: tuple[VariableMetrics, ...]
 
     @property
@@ -191,6 +192,7 @@ class VehicleMetrics:
             "tvc_max_abs_deg": self.tvc_max_abs_deg,
             "chatter_elevator_dps": self.chatter_elevator_dps,
             "chatter_tvc_dps": self.chatter_tvc_dps,
+            "chatter_q_dps2": self.chatter_q_dps2,
         }
         for var in self.variables:
             out[f"{var.name}_dev_{var.unit}"] = var.deviation
@@ -428,6 +430,7 @@ def vehicle_metrics(
         tvc_max_abs_deg=max_abs(dt[airborne]),
         chatter_elevator_dps=total_variation_rate(t_s[win], de[win]),
         chatter_tvc_dps=total_variation_rate(t_s[win], dt[win]),
+        chatter_q_dps2=total_variation_rate(t_s[win], _col(frame, "q_dps")[win]),
         variables=tuple(
             variable_metrics(
                 frame,

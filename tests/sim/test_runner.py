@@ -137,3 +137,32 @@ def test_in_trail_slots_over_a_lossy_network(tmp_path: Path) -> None:
     assert received["a2_lost"].is_monotonic_increasing
     age = received["t_s"] - received["a2_sent_t_s"]
     assert age.dropna().min() >= 0.5 - 1e-9
+
+
+class Thrusting(Fixed):
+    """Holds the trim pitch and asks the engines for one thrust from 2 s on."""
+
+    def __init__(self, thrust_lbs: float):
+        super().__init__(0.0)
+        self.thrust_lbs = thrust_lbs
+
+    def step(self, obs: Observation) -> PitchCommand:
+        thrust = self.thrust_lbs if obs.t_s >= 2.0 else None
+        return PitchCommand(obs.elevator_deg, obs.tvc_deg, None, thrust)
+
+
+def test_a_thrust_command_drives_the_engines(scenario: Scenario, tmp_path: Path) -> None:
+    """u = [F, M] (paper Eq. 16): a controller's thrust command replaces the autothrottle.
+    Before it the autothrottle holds the trim; after it the throttle goes to the command's
+    throttle and the thrust follows (the turbine's spool lag), here well below the trim."""
+    one = dataclasses.replace(scenario, vehicles=scenario.vehicles[:1])
+    _, log = fly(one, tmp_path, lambda: Thrusting(300.0), "thrust", duration_s=12.0)
+    s = log.state[one.vehicles[0].name]
+    before = s[s.t_s < 2.0]
+    after = s[s.t_s > 10.0]
+    throttle_trim, thrust_trim = before.throttle_norm.iloc[0], before.thrust_lbs.iloc[0]
+    expected = throttle_trim * math.sqrt(300.0 / thrust_trim)  # Vehicle.command_thrust's map
+    assert after.throttle_norm.to_numpy() == pytest.approx(expected, rel=1e-6)
+    # the map neglects idle thrust: 300 lbf asked gave about 430 lbf; the SMC closes its own
+    # loop on the measured thrust (its drag observer), so the map needs only to be monotonic
+    assert after.thrust_lbs.iloc[-1] < 0.5 * thrust_trim

@@ -317,6 +317,28 @@ def test_autothrottle_law_windup_hold_and_retard() -> None:
     assert fdm["ap/autothrottle/integral-norm"] == 0.0
 
 
+@pytest.mark.sim
+def test_autothrottle_external_mode_follows_the_controller_even_in_the_retard() -> None:
+    """ap/throttle-mode = 1 (the sliding-mode controller's thrust F, paper Eq. 16): both
+    throttles follow fcs/ext/throttle-cmd-norm through the 0.5 /s limiter, the speed hold's
+    integrator is reset, and the flare retard does not override the controller."""
+    fdm = autothrottle(1.0)
+    fdm["ap/speed-cmd-kts"] = fdm["velocities/vc-kts"] + 40.0  # the speed hold would go to 1
+    run_for(fdm, 1.0)
+    assert fdm["ap/autothrottle/integral-norm"] > 0.0
+    fdm["ap/throttle-mode"] = 1.0
+    fdm["fcs/ext/throttle-cmd-norm"] = 0.3
+    fdm["ap/flare-active"] = 1.0
+    fdm["ap/runway/gear-height-ft"] = fdm["ap/autothrottle/retard-height-ft"] - 1.0
+    run_for(fdm, 3.0)
+    assert fdm["fcs/throttle-pos-norm[0]"] == pytest.approx(0.3, abs=1e-9)
+    assert fdm["fcs/throttle-pos-norm[1]"] == pytest.approx(0.3, abs=1e-9)
+    assert fdm["ap/autothrottle/integral-norm"] == 0.0
+    fdm["ap/throttle-mode"] = 0.0  # handed back: the retard applies again
+    run_for(fdm, 1.0)
+    assert fdm["fcs/throttle-pos-norm[0]"] == 0.0
+
+
 # --- lateral_hold ---------------------------------------------------------------------------
 
 

@@ -57,3 +57,41 @@ def test_bad_controllers_fail(bad: str, message: str) -> None:
     make = (lambda: shared) if bad == "random" else (lambda: Proportional(bad=bad))
     with pytest.raises(ControllerCheckError, match=message):
         check_controller(make, MODEL)
+
+
+class MomentDemand:
+    """Asks for a pitching moment (like the sliding-mode law) and, optionally, a thrust."""
+
+    name: ClassVar[str] = "m"
+
+    def __init__(self, dcm: float = 0.01, thrust_lbs: float | None = 1500.0):
+        self.dcm, self.thrust_lbs = dcm, thrust_lbs
+
+    def reset(self, model: VehicleModel, seed: int) -> None:
+        pass
+
+    def step(self, obs: Observation) -> PitchCommand:
+        return PitchCommand(0.0, 0.0, self.dcm, self.thrust_lbs)
+
+    def telemetry(self) -> dict[str, float | bool] | None:
+        return None
+
+
+def test_moment_demand_inside_the_authority_passes() -> None:
+    check_controller(MomentDemand, MODEL)
+
+
+# Regression: the ±20° check looked only at the (elevator, TVC) pair, which a moment-demanding
+# controller sets to its preferred point (0, 0): a sliding-mode law asking for ten times the
+# moment the two actuators can produce passed. The demand is now judged in moment terms.
+@pytest.mark.parametrize(
+    ("make", "message"),
+    [
+        (lambda: MomentDemand(dcm=2.0), "beyond the ±20 deg authority"),
+        (lambda: MomentDemand(dcm=math.nan), "non-finite moment"),
+        (lambda: MomentDemand(thrust_lbs=-5.0), "thrust request"),
+    ],
+)
+def test_moment_and_thrust_requests_can_fail(make: object, message: str) -> None:
+    with pytest.raises(ControllerCheckError, match=message):
+        check_controller(make, MODEL)  # type: ignore[arg-type]

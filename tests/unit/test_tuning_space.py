@@ -76,9 +76,9 @@ def test_bad_bounds_name_the_file_and_the_problem(
 @pytest.mark.unit
 def test_bounds_file_structure_errors(tmp_path: Path) -> None:
     table = _smc_table()
-    del table["epsilon_hdot_fps"]
+    del table["epsilon_hdot_fps3"]
     cases = [
-        (_bounds_file(tmp_path, table), "missing bounds for epsilon_hdot_fps"),
+        (_bounds_file(tmp_path, table), "missing bounds for epsilon_hdot_fps3"),
         (_bounds_file(tmp_path, _smc_table(), controller="fuzzy"), "is for controller 'fuzzy'"),
         (_bounds_file(tmp_path, _smc_table(), format="v0"), "format must be"),
         (_bounds_file(tmp_path, [1, 2]), "'bounds' must be an object"),
@@ -124,8 +124,8 @@ def test_smc_parameter_file_keeps_the_untuned_entries(tmp_path: Path) -> None:
     loaded = load_smc_params(path)
     base = load_smc_params(space.base_params)
     assert loaded.vector() == list(x)
-    assert (loaded.alpha_min_deg, loaded.alpha_max_deg, loaded.sigma_max_ft) == (
-        base.alpha_min_deg, base.alpha_max_deg, base.sigma_max_ft,
+    assert (loaded.alpha_min_deg, loaded.alpha_max_deg, loaded.hddot_max_fps2) == (
+        base.alpha_min_deg, base.alpha_max_deg, base.hddot_max_fps2,
     )  # fmt: skip
     assert json.loads(path.read_text())["_comment"] == "midpoint"
 
