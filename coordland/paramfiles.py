@@ -24,12 +24,15 @@ __all__ = [
     "identify",
 ]
 
-#: The nine sliding-mode gains (controllers/smc/controller.py SmcParams.NINE).
-_SMC_KEYS = frozenset({
-    "lambda_gamma_per_s", "lambda_alpha_per_s", "lambda_hdot_per_s", "delta_gamma_dps",
-    "delta_alpha_dps", "delta_hdot_fps", "epsilon_gamma_dps2", "epsilon_alpha_dps2",
-    "epsilon_hdot_fps",
-})  # fmt: skip
+
+def _smc_keys() -> frozenset[str]:
+    """The sliding-mode parameter names, read from the controller (they follow its file)."""
+    from dataclasses import fields
+
+    from coordland.controllers.smc.controller import SmcParams
+
+    return frozenset(f.name for f in fields(SmcParams))
+
 
 #: kind -> (what it is, where it goes)
 KINDS: dict[str, tuple[str, str]] = {
@@ -72,7 +75,7 @@ def identify(path: Path) -> str | None:
         return "rmnc"
     if fmt.startswith("coordland-bounds") or isinstance(doc.get("bounds"), dict):
         return "bounds"
-    if len(_SMC_KEYS & set(doc)) >= 3:
+    if len(_smc_keys() & set(doc)) >= 3:
         return "smc"
     if "vehicles" in doc and "team" in doc:
         return "metrics"
@@ -98,23 +101,14 @@ def check_controller_file(controller: str, flag: str, path: Path | None) -> None
 
 
 def check_tune_bounds(path: Path | None, controller: str | None = None) -> None:
-    """InputError if ``tune --bounds`` is given a recognisably different kind of file, or the
-    bounds of another controller."""
+    """InputError if ``tune --bounds`` is given a recognisably different kind of file (the
+    tuner itself says when the bounds are another controller's)."""
     if path is None:
         return
     found = identify(Path(path))
     if found is not None and found != "bounds":
         what, use = KINDS[found]
         raise InputError(f"--bounds {path}: this is {what} (for {use}), not a tuning bounds file")
-    if found == "bounds" and controller is not None:
-        try:
-            owner = json.loads(Path(path).read_text(encoding="utf-8")).get("controller")
-        except (OSError, ValueError, AttributeError):
-            return  # the tuner's own loader reports an unreadable file
-        if isinstance(owner, str) and owner and owner != controller:
-            raise InputError(
-                f"--bounds {path}: these are the bounds of --controller {owner}, not {controller}"
-            )
 
 
 def check_rmnc_layout(net: Any, source: str) -> None:
@@ -141,23 +135,40 @@ def check_rmnc_layout(net: Any, source: str) -> None:
 
 
 #: Physical ranges of the sliding-mode parameters (controllers/smc/controller.py SmcParams):
-#: the loader asks > 0 of the nine gains; these bound them from above too, and the limits.
+#: the loader asks > 0 of them; these bound them from above too. The gains are matched by their
+#: prefix, so the ranges follow the parameter names of the file (lambda_*, delta_*, epsilon_*).
+SMC_PREFIX_RANGES: dict[str, tuple[float, float, str]] = {
+    "lambda_": (1e-6, 100.0, "a surface bandwidth, 1/s"),
+    "delta_": (1e-6, 1000.0, "a boundary-layer width"),
+    "epsilon_": (1e-6, 1000.0, "a reaching gain"),
+}
 SMC_RANGES: dict[str, tuple[float, float, str]] = {
-    **{k: (1e-6, 100.0, "a surface bandwidth, 1/s") for k in _SMC_KEYS if k.startswith("lambda")},
-    **{k: (1e-6, 1000.0, "a boundary-layer width") for k in _SMC_KEYS if k.startswith("delta")},
-    **{k: (1e-6, 1000.0, "a reaching gain") for k in _SMC_KEYS if k.startswith("epsilon")},
     "alpha_min_deg": (-15.0, 5.0, "the lowest alpha command, inside the envelope (-15 deg)"),
     "alpha_max_deg": (0.0, 25.0, "the highest alpha command, below stall and the envelope"),
+    "hddot_max_fps2": (1e-6, 32.2, "a vertical-acceleration bound, at most 1 g"),
+    "gamma_max_abs_deg": (1e-6, 30.0, "a flight-path command bound"),
+    "speed_delta_kts": (1e-6, 50.0, "the speed surface's boundary layer"),
+    "speed_epsilon_fps2": (1e-6, 32.2, "an along-path acceleration, at most 1 g"),
+    "drag_tau_s": (1e-3, 600.0, "a filter time constant"),
     "sigma_max_ft": (1e-6, 10000.0, "an anti-windup limit: > 0 (a negative one crashed all three)"),
 }
 
 
+def smc_range(key: str) -> tuple[float, float, str] | None:
+    """The physical range of sliding-mode parameter ``key`` (None: no range known)."""
+    if key in SMC_RANGES:
+        return SMC_RANGES[key]
+    return next((r for prefix, r in SMC_PREFIX_RANGES.items() if key.startswith(prefix)), None)
+
+
 def check_smc_values(params: Any, source: str) -> None:
     """Every sliding-mode parameter inside its physical range (one InputError line)."""
+    from dataclasses import fields
+
     from coordland.ranges import check_range
 
-    for key in SMC_RANGES:
-        if hasattr(params, key):
-            check_range(
-                float(getattr(params, key)), key, SMC_RANGES, f"sliding-mode parameters {source}"
-            )
+    for f in fields(params):
+        limits = smc_range(f.name)
+        if limits is not None:
+            check_range(float(getattr(params, f.name)), f.name, {f.name: limits},
+                        f"sliding-mode parameters {source}")  # fmt: skip

@@ -156,7 +156,7 @@ def test_inconsistent_weights_files(tmp_path: Path, edit: str) -> None:
         (["tune", "--controller", "smc", "--params", str(FILES["fuzzy"])], "fuzzy rule base"),
         (["tune", "--controller", "smc", "--bounds", str(FILES["rmnc"])], "RMNC weights"),
         (["tune", "--controller", "fuzzy", "--bounds", str(FILES["bounds"])],
-         "bounds of --controller smc"),
+         "is for controller 'smc'"),
         (["mc", "--runs", "1", "--controller", "fuzzy", "--params", str(FILES["smc"])],
          "sliding-mode"),
         (["run", "--controller", "rmnc", "--weights", str(FILES["fuzzy"])], "fuzzy rule base"),

@@ -20,7 +20,7 @@ import pytest
 from coordland.controllers.registry import ControllerOptions, controller_factory
 from coordland.errors import InputError
 from coordland.log.writer import RunLogWriter
-from coordland.paramfiles import SMC_RANGES
+from coordland.paramfiles import smc_range
 from coordland.paths import REPO_ROOT
 from coordland.ranges import (
     COORDINATION_RANGES,
@@ -159,11 +159,14 @@ def test_in_trail_offsets_beyond_half_an_hour(tmp_path: Path, offset: float) -> 
 
 
 def _smc_cases() -> list[tuple[str, float]]:
-    cases = [("sigma_max_ft", -300.0), ("sigma_max_ft", 0.0)]
-    for key, (lo, hi, _) in SMC_RANGES.items():
-        cases.append((key, hi * 2 + 1))
-        if key.startswith(("alpha", "sigma")):
-            cases.append((key, lo - 10.0))
+    """Below and above the range of every parameter the shipped file has."""
+    data = json.loads((REPO_ROOT / "controllers" / "data" / "smc_default.json").read_text())
+    cases = []
+    for key in (k for k in data if not k.startswith("_")):
+        limits = smc_range(key)
+        assert limits is not None, f"{key} has no physical range"
+        lo, hi, _ = limits
+        cases += [(key, hi * 2 + 1), (key, lo - max(1.0, abs(lo)))]
     return cases
 
 
