@@ -3,8 +3,10 @@
 The paper's own budget is Table 3: N_pop = 70, I_max = 1000 generations for each tuned
 controller (paper section 3.4). It does not say how many teacher flights, training epochs or
 Monte Carlo runs it used; the ``paper`` figures for those are this project's choice.
-``default`` is sized to finish in at most an hour on a 2-core machine, ``smoke`` in a quarter
-of an hour (the wall times measured are in docs/reproduction.md).
+``default`` is sized to finish within an hour on this 2-core machine while six other engineers'
+jobs share it (measured: about 40 s of wall time per flight with 2 workers at a load average of
+about 24; a quiet machine flies one in about 7 s per core), ``smoke`` within half that; the wall
+times measured are in docs/reproduction.md.
 """
 
 from __future__ import annotations
@@ -52,7 +54,7 @@ PAPER_GENERATIONS = 1000  # Table 3 I_max
 
 BUDGETS: dict[str, Budget] = {
     "smoke": Budget("smoke", 4, 2, 3, 1, 40, 10, 1, 1),
-    "default": Budget("default", 8, 5, 4, 1, 200, 12, 1, 5),
+    "default": Budget("default", 6, 4, 3, 1, 150, 12, 1, 3),
     "paper": Budget("paper", PAPER_POP, PAPER_GENERATIONS, 20, 5, 300, 12, 1, 100),
 }
 

@@ -19,11 +19,14 @@ DEPARTURES: dict[str, str] = {
     "D3": "Augmentation. The fuzzy and R-MNC maps fly inside a loop the paper does not have "
     "(controllers/error_map.py MapLoop: trim elevator, output gains 0.4 (δe) and 1.0 (δT), "
     "pitch damper 0.3 deg per deg/s, slow integral of the ḣ error, α_d low-passed); the bare "
-    "map drove the short period unstable on this aircraft. Speed is held by the JSBSim "
-    "autothrottle for every controller; lateral control by a JSBSim lateral hold.",
-    "D4": "SMC reading. Eq. 19's s ṡ = -ε s tanh(s - δ) is read as ṡ = -ε tanh(s/δ) (a boundary "
-    "layer of width δ) and the three surfaces of Eq. 18 as a cascade ḣ → γ → α → pitching "
-    "moment, whose demand the allocator splits between elevator and TVC (docs/controllers.md).",
+    "map drove the short period unstable on this aircraft. Their speed is held by the JSBSim "
+    "autothrottle (the SMC commands thrust itself, D4); lateral control by a JSBSim lateral hold.",
+    "D4": "SMC reading (docs/controllers.md). Eq. 19's s ṡ = -ε s tanh(s - δ) is read as "
+    "ṡ = -ε tanh(s/δ) (a boundary layer of width δ); the three surfaces of Eq. 18, as printed, "
+    "fly the pitching moment M in a cascade ḣ → γ → α (three surfaces, one moment: the paper's "
+    "system is not square), and the moment demand is split between elevator and TVC by the "
+    "allocator; F of Eq. 16 is a fourth, untuned surface on the speed command (Eq. 17 has no "
+    "speed error), sent to the engines with the autothrottle off.",
     "D5": 'Table 2 reading. X_ḣ\'s "m" read as m/s; SSE ≤ 0.02 relative to the step; PO ≤ 10 %; '
     "deviations over the steady-descent window (glide-path capture to flare); step metrics "
     "of the tracking errors; touchdown criteria (sink ≤ 6 ft/s, 60-823 m past the threshold, "
