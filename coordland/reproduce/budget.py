@@ -54,7 +54,7 @@ PAPER_GENERATIONS = 1000  # Table 3 I_max
 
 BUDGETS: dict[str, Budget] = {
     "smoke": Budget("smoke", 4, 2, 3, 1, 40, 10, 1, 1),
-    "default": Budget("default", 6, 4, 3, 1, 150, 12, 1, 3),
+    "default": Budget("default", 6, 3, 3, 1, 150, 12, 1, 5),
     "paper": Budget("paper", PAPER_POP, PAPER_GENERATIONS, 20, 5, 300, 12, 1, 100),
 }
 
