@@ -34,11 +34,10 @@ def train_rmnc(
     from coordland.controllers.fuzzy.spec import INPUT_NAMES, FuzzySpec
     from coordland.controllers.rmnc.network import RoughNetConfig, save_weights
     from coordland.controllers.rmnc.train import train_lm
-    from coordland.train import training_data
 
     spec = FuzzySpec.load(teacher_params)
     input_scale = np.array([max(abs(v) for v in spec.input(n).universe) for n in INPUT_NAMES])
-    x, y = training_data(tuple(train_logs))
+    x, y = samples(train_logs)
     command = "coordland reproduce " + " ".join(shlex.quote(a) for a in sys.argv[2:])
     result = train_lm(
         x, y, RoughNetConfig(n_hidden=hidden), epochs=epochs, seed=seed,
@@ -48,7 +47,7 @@ def train_rmnc(
     tmp = weights_out.with_name(weights_out.stem + ".partial.json")
     save_weights(result.net, tmp)
     tmp.replace(weights_out)
-    hx, hy = training_data(tuple(holdout_logs))
+    hx, hy = samples(holdout_logs)
     h_net = result.net.forward(hx)
     err = hy - h_net
     rms = np.sqrt(np.mean(err**2, axis=0))
@@ -71,6 +70,18 @@ def train_rmnc(
         "holdout_flights_rms_frac": [float(v) for v in rms / np.where(span > 0, span, 1.0)],
         "train_wall_s": float(result.wall_s),
     }  # fmt: skip
+
+
+def samples(paths: list[Path]) -> tuple[np.ndarray, np.ndarray]:
+    """(errors, teacher outputs) of every vehicle's airborne samples in the teacher's logs
+    (``coordland.train``'s reader: ``read_flights``, or ``training_data`` before issue 8a)."""
+    import coordland.train as reader
+
+    if hasattr(reader, "read_flights"):
+        flights, _ = reader.read_flights(tuple(paths))
+        return np.concatenate([f.x for f in flights]), np.concatenate([f.y for f in flights])
+    x, y = reader.training_data(tuple(paths))
+    return np.asarray(x), np.asarray(y)
 
 
 def summary_json(summary: dict[str, object]) -> str:
