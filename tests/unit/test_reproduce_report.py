@@ -168,3 +168,10 @@ def test_oscillation_index_sees_fast_content_not_manoeuvres():
     assert oscillation_index(t, slow) < 0.01
     assert oscillation_index(t, slow + fast) == pytest.approx(0.3 / np.sqrt(2), rel=0.05)
     assert np.isnan(oscillation_index(t[:10], slow[:10]))
+
+
+def test_table2_rows_are_the_metrics_constraints():
+    # The report's Table 2 lists every constraint the tuner and the metrics use, in their order.
+    from coordland.metrics import CONSTRAINT_NAMES
+
+    assert tuple(name for name, _, _ in table2_rows()) == tuple(CONSTRAINT_NAMES)
