@@ -52,10 +52,10 @@ def draw_figures(
         except (FileNotFoundError, KeyError, ValueError, OSError) as exc:
             notes.append(f"figure {FIGURE_FILES[key]} not drawn: {exc}")
 
-    attempt(
-        "fig1",
-        lambda p: figures.membership(DEFAULT_SPEC_PATH, Path(results["tune_fuzzy"]["params"]), p),
-    )
+    # the hand-chosen set: fuzzy_untuned.json once a tuned set is the shipped default
+    untuned = Path(DEFAULT_SPEC_PATH).parent / "fuzzy_untuned.json"
+    untuned = untuned if untuned.is_file() else Path(DEFAULT_SPEC_PATH)
+    attempt("fig1", lambda p: figures.membership(untuned, Path(results["tune_fuzzy"]["params"]), p))
 
     def training(_: Path) -> None:
         figures.training(

@@ -160,6 +160,7 @@ class Pipeline:
             chosen_to_dict,
             evaluations,
             run_tuning,
+            untuned_params,
             write_chosen,
         )
 
@@ -177,7 +178,8 @@ class Pipeline:
 
             figures = run_tuning(controller, self.s.scenario, tune_dir, pop=b.tune_pop,
                                  generations=b.tune_generations, workers=self.s.workers,
-                                 scheduler=self.s.scheduler, on_generation=on_generation)  # fmt: skip
+                                 scheduler=self.s.scheduler, on_generation=on_generation,
+                                 base_params=untuned_params(controller))  # fmt: skip
         chosen = write_chosen(controller, tune_dir, self.out / f"{controller}_tuned.json")
         base = [e for e in evaluations(tune_dir) if e["generation"] == 1 and e["index"] == 0]
         untuned = (base[0]["J1"], base[0]["J2"]) if base else (math.nan, math.nan)

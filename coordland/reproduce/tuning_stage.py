@@ -46,13 +46,15 @@ def run_tuning(
     workers: int,
     scheduler: str | None,
     on_generation: Callable[[GenerationStats], None] | None = None,
+    base_params: Path | None = None,
 ) -> dict[str, object]:
     """Tune ``controller`` into ``out_dir`` (resuming tune's own checkpoint if there is one);
     return the figures the report needs (evaluations, eval rate)."""
     from coordland.tuning.config import TuneConfig
     from coordland.tuning.driver import RUN_FILE, tune
 
-    config = TuneConfig(controller, scenario, seed=1, sim_seed=2, pop_size=pop, n_gen=generations)
+    config = TuneConfig(controller, scenario, seed=1, sim_seed=2, pop_size=pop, n_gen=generations,
+                        base_params=base_params)  # fmt: skip
     result = tune(config, out_dir, resume=(out_dir / RUN_FILE).exists(), workers=workers,
                   scheduler=scheduler, progress=on_generation)  # fmt: skip
     evaluated = sum(s.evaluated for s in result.history)
@@ -64,6 +66,17 @@ def run_tuning(
         "front_size": result.front_size, "feasible": result.feasible,
         "knee_json": str(result.knee_json),
     }  # fmt: skip
+
+
+def untuned_params(controller: str) -> Path | None:
+    """The hand-chosen starting point of ``controller``'s tuning: ``controllers/data/
+    <controller>_untuned.json`` when the shipped default is a tuned set (then this file keeps
+    the hand-chosen one, so a reproduction starts where the first one did), else None (the
+    shipped default, which is then the hand-chosen set)."""
+    from coordland.controllers.fuzzy.engine import DEFAULT_SPEC_PATH
+
+    path = Path(DEFAULT_SPEC_PATH).parent / f"{controller}_untuned.json"
+    return path if path.is_file() else None
 
 
 def front_rows(front_csv: Path) -> list[dict[str, str]]:
@@ -92,7 +105,7 @@ def write_chosen(controller: str, tune_dir: Path, target: Path) -> Chosen:
 
     rows = front_rows(tune_dir / "front.csv")
     i = choose(rows)
-    space = parameter_space(controller, None, None)
+    space = parameter_space(controller, None, untuned_params(controller))
     row = rows[i]
     x = np.array([float(row[n]) for n in space.names])
     j1, j2 = float(row["J1_elevator_deg2s"]), float(row["J2_tvc_deg2s"])
