@@ -285,6 +285,15 @@ def write_report(inputs: ReportInputs, path: Path) -> Path:
         lines.append(f"- **{name}**: {desc}")
     lines += [
         "",
+        "Run k of a condition draws its steady wind speed and direction from "
+        "`SeedSequence(seed, spawn_key=(k,))` and seeds JSBSim's turbulence with the run's seed "
+        "(the single-controller draws of `coordland mc`, kept as `coordland.montecarlo.legacy`); "
+        "every controller flies the same draws. The fault is JSBSim's own actuator malfunction, "
+        "set on every vehicle after trim. The per-vehicle dispersions of the campaign API "
+        "(mass, CG, initial state, sensors, data link; docs/montecarlo.md) are not used here.",
+    ]
+    lines += [
+        "",
         "Means over runs (team values) or over vehicles and runs, with 95 % t-intervals where the runs differ.",
         "",
     ]
