@@ -104,13 +104,13 @@ def decide(comparisons: Sequence[Comparison]) -> tuple[str, str]:
         return INCONCLUSIVE, "No comparison could be made."
     rev = [c for c in comparisons if c.outcome == REVERSED]
     unclear = [c for c in comparisons if c.outcome == UNCLEAR]
+    held = [c for c in comparisons if c.outcome == HOLDS]
     if rev:
-        return REFUTED, f"The opposite of the claim was measured for {_where(rev)}."
+        also = f"; it held for {_where(held)}" if held else ""
+        return REFUTED, f"The opposite of the claim was measured for {_where(rev)}{also}."
     if unclear:
-        return (
-            INCONCLUSIVE,
-            f"No clear difference for {_where(unclear)}; the rest agree with the claim.",
-        )
+        rest = f"; it held for {_where(held)}" if held else ""
+        return INCONCLUSIVE, f"No clear difference for {_where(unclear)}{rest}."
     return REPRODUCED, f"The claim held for {_where(comparisons)}."
 
 
