@@ -146,9 +146,46 @@ def _call(fn: Callable[[Any], Any], job: Any) -> tuple[bool, Any, str]:
         return False, None, _describe_exception(exc)
 
 
+# -- children die with their parent ------------------------------------------------------------
+#: Linux prctl option: the signal a process gets when the thread that forked it exits.
+PR_SET_PDEATHSIG = 1
+
+
+def die_with_parent(parent_pid: int | None = None) -> None:
+    """Have the kernel SIGKILL this process when its parent exits (Linux ``PR_SET_PDEATHSIG``).
+
+    A batch child is forked by the forkserver, which exits as soon as the supervising process
+    dies (its ``alive`` pipe reaches EOF), so a SIGKILL of the supervisor takes its children
+    with it: no orphan goes on writing a log that a resumed batch is about to write. The race
+    where the parent died before the ``prctl`` call is closed by checking ``parent_pid`` (the
+    process expected to be alive) afterwards. A no-op where ``prctl`` is not available.
+    """
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        with contextlib.suppress(OSError, AttributeError):
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+    if parent_pid is not None and not _alive(parent_pid):
+        os._exit(1)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
 # -- local mode: one forkserver child per job ------------------------------------------------
-def _local_child(fn: Callable[[Any], Any], job: Any, conn: Connection, output: str) -> None:
+def _local_child(
+    fn: Callable[[Any], Any], job: Any, conn: Connection, output: str, supervisor_pid: int = 0
+) -> None:
     """Child process body: run the job with fds 1 and 2 sent to ``output``, send the result."""
+    die_with_parent(supervisor_pid or None)
     fd = os.open(output, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
     os.dup2(fd, 1)
     os.dup2(fd, 2)
@@ -229,8 +266,15 @@ def _run_local(
     workers: int,
     timeout_s: float | None,
     preload: Sequence[str],
+    on_outcome: Callable[[Outcome[Any]], None] | None = None,
 ) -> list[Outcome[Any]]:
     ctx = _forkserver_context(fn, preload)
+
+    def done(outcome: Outcome[Any]) -> None:
+        outcomes[outcome.index] = outcome
+        if on_outcome is not None:
+            on_outcome(outcome)
+
     outcomes: list[Outcome[Any] | None] = [None] * len(jobs)
     pending = deque(range(len(jobs)))
     running: list[_Running] = []
@@ -241,7 +285,7 @@ def _run_local(
                     i = pending.popleft()
                     started = _start_local(ctx, fn, jobs[i], i, Path(tmp), timeout_s)
                     if isinstance(started, Outcome):
-                        outcomes[i] = started
+                        done(started)
                     else:
                         running.append(started)
                 if not running:
@@ -261,8 +305,8 @@ def _run_local(
                         r.process.join()
                         if r.message is None and not r.eof and r.conn.poll():
                             _receive(r)
-                        outcomes[r.index] = _finish_local(r, timeout_s, False)
                         r.conn.close()
+                        done(_finish_local(r, timeout_s, False))
                         continue
                     now = time.monotonic()
                     late = r.deadline is not None and now >= r.deadline and r.message is None
@@ -270,8 +314,8 @@ def _run_local(
                     if late or lingering:
                         r.process.kill()
                         r.process.join()
-                        outcomes[r.index] = _finish_local(r, timeout_s, late)
                         r.conn.close()
+                        done(_finish_local(r, timeout_s, late))
                         continue
                     still.append(r)
                 running = still
@@ -293,8 +337,9 @@ def _start_local(
     output = tmp / f"job{index}.out"
     recv, send = ctx.Pipe(duplex=False)
     process = ctx.Process(
-        target=_local_child, args=(fn, job, send, str(output)), name=f"coordland-batch-{index}"
-    )
+        target=_local_child, args=(fn, job, send, str(output), os.getpid()),
+        name=f"coordland-batch-{index}",
+    )  # fmt: skip
     process.daemon = True  # killed if this supervisor exits
     started = time.monotonic()
     try:
@@ -312,6 +357,7 @@ def _start_local(
 def _subprocess_main() -> None:
     """Child interpreter of a Dask task: read (fn, job) from stdin, write the result file."""
     result_path = sys.argv[1]
+    die_with_parent(int(sys.argv[2]) if len(sys.argv) > 2 else None)
     sys.path[:] = pickle.load(sys.stdin.buffer)  # the worker's, so fn's module imports here too
     fn, job = pickle.load(sys.stdin.buffer)
     message = _call(fn, job)
@@ -349,7 +395,7 @@ def isolated_call(
         timed_out = False
         try:
             proc = subprocess.run(
-                [sys.executable, "-c", code, str(result_path)], input=payload,
+                [sys.executable, "-c", code, str(result_path), str(os.getpid())], input=payload,
                 stdout=subprocess.PIPE, stderr=subprocess.STDOUT, timeout=timeout_s, check=False,
             )  # fmt: skip
             exit_code: int | None = proc.returncode
@@ -384,7 +430,11 @@ def connect(scheduler: str, timeout_s: float = CONNECT_TIMEOUT_S) -> Any:
 
 
 def _run_dask(
-    client: Any, fn: Callable[[Any], Any], jobs: Sequence[Any], timeout_s: float | None
+    client: Any,
+    fn: Callable[[Any], Any],
+    jobs: Sequence[Any],
+    timeout_s: float | None,
+    on_outcome: Callable[[Outcome[Any]], None] | None = None,
 ) -> list[Outcome[Any]]:
     token = uuid.uuid4().hex[:12]
     futures = [
@@ -410,6 +460,8 @@ def _run_dask(
             )
         finally:
             fut.release()
+        if on_outcome is not None:
+            on_outcome(outcomes[-1])
     return outcomes
 
 
@@ -457,15 +509,25 @@ class BatchRunner:
                 self._client.close()
             self._client = None
 
-    def run(self, fn: Callable[[J], R], jobs: Sequence[J]) -> list[Outcome[R]]:
-        """One Outcome per job, in job order (see the module docstring for the isolation)."""
+    def run(
+        self,
+        fn: Callable[[J], R],
+        jobs: Sequence[J],
+        on_outcome: Callable[[Outcome[R]], None] | None = None,
+    ) -> list[Outcome[R]]:
+        """One Outcome per job, in job order (see the module docstring for the isolation).
+
+        ``on_outcome`` is called in the supervising process with each Outcome as soon as it is
+        known (completion order locally, job order with Dask), so a caller can make each
+        result durable before the batch ends; an exception it raises stops the batch (the
+        running children are killed) and propagates."""
         if not jobs:
             return []
         if self.scheduler is None:
-            return _run_local(fn, jobs, self.workers, self.timeout_s, self.preload)
+            return _run_local(fn, jobs, self.workers, self.timeout_s, self.preload, on_outcome)
         if self._client is None:
             self.__enter__()
-        return _run_dask(self._client, fn, jobs, self.timeout_s)
+        return _run_dask(self._client, fn, jobs, self.timeout_s, on_outcome)
 
 
 def run_batch(

@@ -166,14 +166,17 @@ def build_parser() -> argparse.ArgumentParser:
     cmp.set_defaults(func=cmd_compare)
 
     mc = sub.add_parser(
-        "mc", help="batch Monte Carlo under dispersed wind and turbulence",
-        description="Fly a scenario RUNS times, each with its own seed, wind (uniform speed up to "
-        "--wind-max-kts, uniform direction) and optional Milspec turbulence, each run isolated in "
-        "its own process (a JSBSim abort costs one run), on a local pool or a Dask cluster. Writes "
-        "DIR/runs/*.mcap, DIR/mc_runs.csv (scored from each log) and DIR/mc_summary.json.",
+        "mc", help="Monte Carlo campaigns: dispersions, faults, paired controllers, resume",
+        description="Fly a campaign (--campaign FILE: controllers, runs, seed, [dispersions], "
+        "[[faults]]; docs/montecarlo.md), every controller on the same draws, each run isolated in "
+        "its own process, on a local pool or a Dask cluster. Without --campaign the flags below "
+        "make a one-controller campaign with a uniform wind up to --wind-max-kts. Writes "
+        "DIR/runs/CONTROLLER/mc_KKKK.mcap, DIR/mc_runs.csv and .parquet, DIR/mc_summary.json and "
+        "PNG figures. Exit 0: every run flown; 1: some run could not be flown; 2: bad input.",
     )  # fmt: skip
     mc.add_argument("scenario", nargs="?", default=None)
-    mc.add_argument("--runs", type=positive_int, required=True)
+    mc.add_argument("--campaign", default=None, metavar="FILE", help="campaign TOML (scripts/mc_*.toml)")
+    mc.add_argument("--runs", type=positive_int, default=None)
     mc.add_argument("--controller", default=None, choices=sorted(CONTROLLERS), metavar="NAME",
                     help="default: the scenario's controller")  # fmt: skip
     mc.add_argument("--params", default=None, metavar="FILE")
@@ -191,6 +194,9 @@ def build_parser() -> argparse.ArgumentParser:
     mc.add_argument(
         "--scheduler", default=None, metavar="tcp://HOST:PORT", help="run on a Dask cluster"
     )
+    mc.add_argument("--resume", action="store_true",
+                    help="continue the campaign in DIR (after a kill): done runs are kept")  # fmt: skip
+    mc.add_argument("--no-progress", action="store_true", help="no progress bar")
     mc.set_defaults(func=cmd_mc)
 
     from coordland.tuning.command import add_tune_arguments, tune_from_args
@@ -208,37 +214,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def cmd_mc(args: argparse.Namespace) -> int:
-    from coordland.montecarlo import McConfig, format_summary, monte_carlo
+    from coordland.montecarlo.command import mc_main
 
-    if args.workers < 1:
-        raise InputError(f"--workers must be >= 1, got {args.workers}")
-    for flag in ("params", "weights"):
-        value = getattr(args, flag)
-        if value is not None and not Path(value).is_file():
-            raise InputError(f"--{flag} {value}: file not found")
-    config = McConfig(
-        runs=args.runs, scenario=args.scenario, seed=args.seed,
-        wind_max_kts=args.wind_max_kts, turbulence_severity=args.turbulence,
-        turbulence_wind_kts=args.turbulence_wind_kts, workers=args.workers, scheduler=args.scheduler,
-        params=str(Path(args.params).resolve()) if args.params else None,
-        weights=str(Path(args.weights).resolve()) if args.weights else None,
-    )  # fmt: skip
-    from coordland.controllers.registry import ControllerOptions, controller_factory
-    from coordland.paths import jsbsim_root
-    from coordland.scenario import load_scenario, resolve_scenario_path
-
-    root = jsbsim_root()  # validate everything here, before any child starts
-    scenario_path = resolve_scenario_path(args.scenario, root / "scripts")
-    controller = args.controller or load_scenario(scenario_path, root / "scripts").controller
-    controller_factory(controller, ControllerOptions(
-        Path(config.params) if config.params else None, Path(config.weights) if config.weights else None
-    ))  # fmt: skip
-    config = dataclasses.replace(config, scenario=str(scenario_path), controller=controller)
-    out_dir = _out_dir(args.out).resolve()
-    summary = monte_carlo(config, out_dir)
-    print(format_summary(summary))
-    print(f"wrote {out_dir / 'mc_runs.csv'} and {out_dir / 'mc_summary.json'}")
-    return 0
+    return mc_main(args)
 
 
 def cmd_metrics(args: argparse.Namespace) -> int:

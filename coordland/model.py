@@ -79,6 +79,18 @@ ELEVATOR_ACTUATOR = "fcs/elevator/actuator"
 TVC_ACTUATOR = "fcs/tvc/actuator"
 
 
+def _value_or_declared(text: str, system_root: ET.Element) -> float:
+    """A number, or the declared default (``<property value="...">``) of the property named."""
+    text = text.strip()
+    try:
+        return float(text)
+    except ValueError:
+        for el in system_root.iter("property"):
+            if (el.text or "").strip() == text and el.get("value") is not None:
+                return float(el.get("value") or "")
+        raise
+
+
 def actuator_limits(
     aircraft_xml: Path, root_dir: Path, component: str
 ) -> tuple[tuple[float, float], float]:
@@ -92,13 +104,14 @@ def actuator_limits(
         path = root_dir / "systems" / (file if file.endswith(".xml") else f"{file}.xml")
         if not path.is_file():
             continue
-        for el in ET.parse(path).getroot().iter("actuator"):
+        system_root = ET.parse(path).getroot()
+        for el in system_root.iter("actuator"):
             if el.get("name") != component:
                 continue
             try:
                 lo = float((el.findtext("clipto/min") or "").strip())
                 hi = float((el.findtext("clipto/max") or "").strip())
-                rate = float((el.findtext("rate_limit") or "").strip())
+                rate = _value_or_declared(el.findtext("rate_limit") or "", system_root)
             except ValueError:
                 raise InputError(
                     f"{path}: actuator {component} needs numeric clipto min/max and rate_limit"

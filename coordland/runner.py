@@ -4,6 +4,7 @@ vehicle's controller stepped at the controller rate, everything written to one M
 from __future__ import annotations
 
 import contextlib
+import functools
 import math
 import os
 import sys
@@ -26,6 +27,7 @@ from coordland.controllers.allocation.effectiveness import pitch_effectiveness
 from coordland.controllers.base import Controller, Observation, PitchCommand, References
 from coordland.coordination import Coordinator, Guidance
 from coordland.errors import InputError
+from coordland.hooks import RunHooks
 from coordland.log.writer import RowEncoder, RunLogWriter, RunwayDrawing
 from coordland.model import VehicleModel
 from coordland.paths import jsbsim_root
@@ -55,6 +57,8 @@ class RunOptions:
     #: JSBSim properties set on every vehicle after trim (wind, turbulence of a Monte Carlo run);
     #: each must exist in the loaded model, else InputError
     properties: tuple[tuple[str, float], ...] = ()
+    #: Per-run changes (dispersions, faults) at fixed points of the loop (coordland.hooks)
+    hooks: RunHooks | None = None
 
 
 @dataclass(slots=True)
@@ -72,6 +76,7 @@ class Flight:
     command: tuple = ()  # the /V/command values of the last controller step
     coordination_encoder: RowEncoder | None = None
     guidance: Guidance | None = None  # the coordination layer's last references (held)
+    sense: Callable[[Observation], Observation] | None = None  # sensor model (coordland.hooks)
 
 
 @dataclass(frozen=True, slots=True)
@@ -208,15 +213,21 @@ def _run_scenario(
     ctrl_dt = 1.0 / scenario.controller_rate_hz
     lanes = scenario.lanes()
     flights: list[Flight] = []
+    hooks = options.hooks
     for i, spec in enumerate(scenario.vehicles):
+        prepare = functools.partial(hooks.prepare, i) if hooks is not None else None
         veh = V.Vehicle(
-            spec.name, spec.script, root, lanes[spec.name], fdm_dt, jsbsim_seed(options.seed, i)
-        )
+            spec.name, spec.script, root, lanes[spec.name], fdm_dt, jsbsim_seed(options.seed, i),
+            prepare,
+        )  # fmt: skip
         for name, value in options.properties:
             veh.set_existing(name, value)
+        if hooks is not None:
+            hooks.after_trim(i, veh)
         ctrl = make_controller()
         ctrl.reset(veh.model, options.seed)
-        flights.append(Flight(veh, ctrl))
+        sense = functools.partial(hooks.sense, i) if hooks is not None else None
+        flights.append(Flight(veh, ctrl, sense=sense))
     env = scenario.envelope
     duration = options.duration_s if options.duration_s is not None else scenario.duration_s
     n_steps = int(round(duration * scenario.fdm_rate_hz))
@@ -260,6 +271,8 @@ def _run_scenario(
                 active = [f for f in flights if f.status == STATUS_FLYING]
                 if not active:
                     break
+                if hooks is not None:
+                    hooks.step(t_s, [f.vehicle for f in flights], log)
                 _control_step(
                     flights, active, coordinator, log, t_s, ctrl_dt, k % fix_every == 0, env,
                     k % coord_every == 0,
@@ -328,7 +341,8 @@ def _control_step(
             continue
         veh, raw, g = f.vehicle, f.raw, f.guidance
         refs = references(raw, veh.alpha_trim_deg, g)
-        cmd = f.controller.step(observation(raw, ctrl_dt, refs))
+        obs = observation(raw, ctrl_dt, refs)
+        cmd = f.controller.step(obs if f.sense is None else f.sense(obs))
         if not _finite_command(cmd):
             _finish(f, "divergence", f"controller returned a non-finite command {cmd}", log, t_s)
             continue

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -46,7 +47,14 @@ class Vehicle:
     """A loaded, trimmed JSBSim aircraft with cached property nodes."""
 
     def __init__(
-        self, name: str, script: Path, root_dir: Path, lane: Lane, fdm_dt_s: float, jsbsim_seed: int
+        self,
+        name: str,
+        script: Path,
+        root_dir: Path,
+        lane: Lane,
+        fdm_dt_s: float,
+        jsbsim_seed: int,
+        prepare: Callable[[jsbsim.FGFDMExec], None] | None = None,
     ):
         self.name = name
         self.lane = lane
@@ -79,6 +87,8 @@ class Vehicle:
         self._set(P.RWY_HDG_DEG, lane.heading_deg)
         self._set(P.RWY_ELEV_FT, lane.elevation_ft)
         fdm["simulation/randomseed"] = jsbsim_seed
+        if prepare is not None:  # before the IC is applied: offsets, mass (coordland.hooks)
+            prepare(fdm)
         try:
             fdm.run_ic()
             fdm.do_trim(1)

@@ -32,6 +32,12 @@
   JSBSim thruster pitch angle tilts the thrust axis up; at the nozzle, aft of the CG, this
   gives a nose-down moment (tests/sim/test_aircraft.py checks sign and size).
 
+  The lag and rate limit of the elevator and TVC actuators are properties (defaults below, the
+  values above), so a Monte Carlo run can degrade them (coordland.montecarlo):
+  fcs/elevator/lag-rad_sec, fcs/elevator/rate-limit-dps, fcs/tvc/lag-rad_sec,
+  fcs/tvc/rate-limit-dps. The allocator keeps the nominal rates (read from here): a degraded
+  actuator is not known to the controller.
+
   Outputs: fcs/elevator-pos-deg, fcs/elevator-pos-rad, fcs/tvc-pos-deg, fcs/tvc-pos-rad,
   fcs/aileron-pos-deg, fcs/aileron-pos-rad, fcs/rudder-pos-deg, fcs/rudder-pos-rad.
   Inputs from other systems: ap/elevator-cmd-deg, ap/aileron-cmd-deg, ap/rudder-cmd-deg.
@@ -40,6 +46,10 @@
   <property value="0"> ap/pitch-mode </property>
   <property value="0"> fcs/ext/elevator-cmd-deg </property>
   <property value="0"> fcs/ext/tvc-cmd-deg </property>
+  <property value="20.0"> fcs/elevator/lag-rad_sec </property>
+  <property value="40.0"> fcs/elevator/rate-limit-dps </property>
+  <property value="10.0"> fcs/tvc/lag-rad_sec </property>
+  <property value="30.0"> fcs/tvc/rate-limit-dps </property>
 
   <channel name="elevator">
     <fcs_function name="fcs/elevator/baseline-cmd-deg">
@@ -60,8 +70,8 @@
     </pure_gain>
     <actuator name="fcs/elevator/actuator">
       <input> fcs/elevator/cmd-deg </input>
-      <lag> 20.0 </lag>
-      <rate_limit> 40.0 </rate_limit>
+      <lag> fcs/elevator/lag-rad_sec </lag>
+      <rate_limit> fcs/elevator/rate-limit-dps </rate_limit>
       <clipto> <min> -20.0 </min> <max> 20.0 </max> </clipto>
       <output> fcs/elevator-pos-deg </output>
     </actuator>
@@ -84,8 +94,8 @@
     </pure_gain>
     <actuator name="fcs/tvc/actuator">
       <input> fcs/tvc/cmd-deg </input>
-      <lag> 10.0 </lag>
-      <rate_limit> 30.0 </rate_limit>
+      <lag> fcs/tvc/lag-rad_sec </lag>
+      <rate_limit> fcs/tvc/rate-limit-dps </rate_limit>
       <clipto> <min> -20.0 </min> <max> 20.0 </max> </clipto>
       <output> fcs/tvc-pos-deg </output>
     </actuator>

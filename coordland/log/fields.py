@@ -62,3 +62,13 @@ TOUCHDOWN_FIELDS: dict[str, type] = {
     "theta_deg": float,
     "nz_g": float,
 }
+
+# /V/fault, once per fault, when a Monte Carlo fault is injected (coordland.montecarlo.inject).
+FAULT_FIELDS: dict[str, type] = {
+    "t_s": float,
+    "kind": str,  # elevator_stuck, elevator_hardover, tvc_stuck, engine_out, sensor_bias
+    "description": str,  # e.g. "elevator_stuck @ 60 s"
+    "property": str,  # the JSBSim property set ("" for sensor_bias: applied to the observation)
+    "value": float,  # the value it was set to (sensor_bias: the bias)
+    "position_deg": float,  # the actuator position when it failed (NaN for other kinds)
+}

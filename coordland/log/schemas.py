@@ -20,7 +20,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from coordland.log.fields import COMMAND_FIELDS, STATE_FIELDS, TOUCHDOWN_FIELDS
+from coordland.log.fields import COMMAND_FIELDS, FAULT_FIELDS, STATE_FIELDS, TOUCHDOWN_FIELDS
 
 JsonSchema = dict[str, Any]
 
@@ -431,6 +431,13 @@ TOUCHDOWN: JsonSchema = row_schema(
     "The first FDM step with weight on wheels; coordland/log/fields.py. "
     "A non-finite number is written as null.",
     TOUCHDOWN_FIELDS,
+)
+
+FAULT: JsonSchema = row_schema(
+    "coordland.Fault",
+    "A fault injected in JSBSim (or, for sensor_bias, in the controller's observation) by a "
+    "Monte Carlo campaign; coordland/log/fields.py. A non-finite number is written as null.",
+    FAULT_FIELDS,
 )
 
 

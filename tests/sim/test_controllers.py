@@ -58,6 +58,7 @@ def test_model_comes_from_the_aircraft_xml(model: VehicleModel) -> None:
 
 def test_allocator_limits_are_the_jsbsim_actuators(model: VehicleModel) -> None:
     """The allocator never asks for a move the simulated actuator cannot make."""
+    from coordland.model import _value_or_declared
     from coordland.runner import allocator_config
 
     systems = ET.parse(REPO_ROOT / "systems" / "actuators.xml").getroot()
@@ -72,7 +73,8 @@ def test_allocator_limits_are_the_jsbsim_actuators(model: VehicleModel) -> None:
             float(el.findtext("clipto/min") or ""),
             float(el.findtext("clipto/max") or ""),
         )
-        assert rate == float(el.findtext("rate_limit") or "")
+        # a property since the Monte Carlo degrades it; its declared default is the nominal rate
+        assert rate == _value_or_declared(el.findtext("rate_limit") or "", systems)
         assert limits == (-20.0, 20.0)  # paper Table 2
 
 
