@@ -226,7 +226,7 @@ def _forkserver_context(fn: Callable[[Any], Any], preload: Sequence[str]) -> Any
     re-run finds it in ``sys.modules``. The forkserver is one per process: the preload list
     only takes effect before it first starts."""
     ctx = multiprocessing.get_context("forkserver")
-    modules = ["__main__", "coordland.batch"]
+    modules = ["__main__", "coordland.batch", "coordland.batch_guard"]
     module = getattr(fn, "__module__", None) or type(fn).__module__
     if module and module != "__main__":
         modules.append(module)

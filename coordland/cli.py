@@ -175,7 +175,9 @@ def build_parser() -> argparse.ArgumentParser:
         "PNG figures. Exit 0: every run flown; 1: some run could not be flown; 2: bad input.",
     )  # fmt: skip
     mc.add_argument("scenario", nargs="?", default=None)
-    mc.add_argument("--campaign", default=None, metavar="FILE", help="campaign TOML (scripts/mc_*.toml)")
+    mc.add_argument(
+        "--campaign", default=None, metavar="FILE", help="campaign TOML (scripts/mc_*.toml)"
+    )
     mc.add_argument("--runs", type=positive_int, default=None)
     mc.add_argument("--controller", default=None, choices=sorted(CONTROLLERS), metavar="NAME",
                     help="default: the scenario's controller")  # fmt: skip

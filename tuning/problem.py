@@ -23,7 +23,7 @@ from pymoo.operators.mutation.pm import PM
 from pymoo.operators.sampling.rnd import FloatRandomSampling
 from pymoo.termination.max_gen import MaximumGenerationTermination
 
-from coordland.batch import BatchRunner
+from coordland.batch import BatchRunner, Outcome
 from coordland.tuning.cache import CacheRecord, EvalCache, vector_key
 from coordland.tuning.config import TuneConfig
 from coordland.tuning.evaluate import FAIL_G, EvalJob, EvalResult, Evaluator, failed_result
@@ -113,18 +113,22 @@ class Dispatcher:
                 todo[key] = i
         (self.out_dir / LOG_DIR).mkdir(exist_ok=True)
         jobs = [self._job(X[i], generation, i) for i in todo.values()]
-        outcomes = self.runner.run(self.evaluator, jobs)
-        records: list[CacheRecord] = []
+        pending = list(todo.items())
         errors: list[str] = []
-        for (key, i), outcome in zip(todo.items(), outcomes, strict=True):
+
+        def store(outcome: Outcome[EvalResult]) -> None:
+            # each evaluation is cached (fsynced) as soon as it ends, so a run killed in the
+            # middle of a generation keeps what finished before the kill
+            key, i = pending[outcome.index]
             if outcome.ok and outcome.result is not None:
                 res = outcome.result
             else:
                 res = failed_result(self.constraint_names, outcome.error)
             if not res.ok:
                 errors.append(f"candidate {i}: {res.error}")
-            records.append(self._record(key, X[i], generation, i, res))
-        self.cache.add(records)
+            self.cache.add([self._record(key, X[i], generation, i, res)])
+
+        self.runner.run(self.evaluator, jobs, store)
         F = np.empty((len(X), 2))
         G = np.empty((len(X), len(self.constraint_names)))
         for row, key in enumerate(keys):

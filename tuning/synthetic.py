@@ -55,11 +55,23 @@ class SyntheticEvaluator:
         u = (np.array(job.x, dtype=np.float64) - lo) / (hi - lo)
         if self.abort_below is not None and u[0] < self.abort_below:
             os.abort()
-        if self.delay_s > 0:
-            time.sleep(self.delay_s)
         log = Path(job.out_path).with_suffix(".synthetic.json")
         f1, f2 = zdt1(u)
-        log.write_text(json.dumps({"x": list(job.x), "f": [f1, f2], "mean_u": float(u.mean())}))
+        # like the MCAP writer: NAME.partial while writing, renamed at the end, never over a file
+        # that appeared meanwhile (what an orphan of a killed run would do to a resumed one)
+        partial = log.with_name(log.name + ".partial")
+        with open(partial, "x", encoding="utf-8") as f:
+            f.write(
+                json.dumps(
+                    {"x": list(job.x), "f": [f1, f2], "mean_u": float(u.mean()), "pid": os.getpid()}
+                )
+            )
+            f.flush()
+        if self.delay_s > 0:
+            time.sleep(self.delay_s)
+        if log.exists():
+            raise RuntimeError(f"{log} appeared while writing")
+        os.replace(partial, log)
         data = json.loads(log.read_text())
         g = {"c_mean": data["mean_u"] - 0.8, "landed": -1.0}
         return EvalResult((data["f"][0], data["f"][1]), g, str(log), True, "", "synthetic")

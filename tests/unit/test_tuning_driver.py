@@ -334,3 +334,80 @@ def test_knee_and_hypervolume_rules() -> None:
     assert hypervolume(np.array([[0.0, 1.0], [1.0, 0.0]]), (2.0, 2.0)) == pytest.approx(3.0)
     assert hypervolume(np.array([[3.0, 0.0]]), (2.0, 2.0)) == 0.0  # outside the reference box
     assert hypervolume(F, None) == 0.0
+
+
+def _running(pid: int) -> bool:
+    """Alive and not a zombie (a killed orphan waits as a zombie until init reaps it)."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except OSError:
+        return False
+    return fields[0] != "Z"
+
+
+def wait_dead(pids: list[int], timeout_s: float) -> bool:
+    deadline = time.monotonic() + timeout_s
+    while any(_running(p) for p in pids):
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.02)
+    return True
+
+
+ORPHAN_SCRIPT = """
+import sys
+from pathlib import Path
+from coordland.tuning.config import TuneConfig
+from coordland.tuning.driver import tune
+from coordland.tuning.space import parameter_space
+from coordland.tuning.synthetic import SyntheticEvaluator
+if __name__ == "__main__":
+    s = parameter_space("smc")
+    ev = SyntheticEvaluator(tuple(s.lower), tuple(s.upper), None, float(sys.argv[3]))
+    cfg = TuneConfig("smc", Path(sys.argv[1]), seed=7, pop_size=8, n_gen=3)
+    tune(cfg, Path(sys.argv[2]), evaluate=ev, workers=2, progress=None)
+"""
+
+
+@pytest.mark.unit
+def test_parent_alone_sigkilled_and_resumed_at_once(tmp_path: Path) -> None:
+    """Issue 9: SIGKILL of the driver alone (its children were mid-evaluation) and an immediate
+    --resume. Before, the orphaned evaluations went on, renamed their logs over the names the
+    resumed run had just started writing, so the resumed evaluations failed ("appeared while
+    writing") and were cached as infeasible for good; and the evaluations finished before the
+    kill were flown again, because the cache was written only at the end of a generation."""
+    config = _config(tmp_path)
+    out = tmp_path / "killed"
+    delay = 2.0  # each evaluation holds its .partial this long before renaming it
+    proc = subprocess.Popen(
+        [sys.executable, "-c", ORPHAN_SCRIPT, str(config.scenario), str(out), str(delay)]
+    )
+    cache = out / "cache.jsonl"
+    try:
+        deadline = time.monotonic() + 90.0
+        # generation 1 (8) plus two evaluations of generation 2 are cached, two more in flight
+        while not (cache.exists() and len(cache.read_text().splitlines()) >= 10):
+            assert proc.poll() is None and time.monotonic() < deadline, "never reached generation 2"
+            time.sleep(0.01)
+        time.sleep(0.3)  # the next two children are writing their .partial now
+        in_flight = list((out / "logs").glob("*.partial"))
+        os.kill(proc.pid, signal.SIGKILL)  # the parent alone
+    finally:
+        proc.wait(timeout=30)
+    pids = [json.loads(p.read_text())["pid"] for p in in_flight]
+    assert pids, "no evaluation was in flight at the kill"
+    # they had ~1.7 s of their delay left: still running after 0.8 s means they outlived the kill
+    assert wait_dead(pids, 0.8), f"orphaned evaluations still running: {pids}"
+    before = [json.loads(line)["key"] for line in cache.read_text().splitlines()]
+    space = parameter_space("smc")
+    ev = SyntheticEvaluator(tuple(space.lower), tuple(space.upper), None, delay)
+    resumed = tune(config, out, evaluate=ev, resume=True, workers=2, progress=None)
+    records = [json.loads(line) for line in cache.read_text().splitlines()]
+    assert all(r["ok"] for r in records), [r["error"] for r in records if not r["ok"]]
+    keys = [r["key"] for r in records]
+    assert len(keys) == len(set(keys)), "an evaluation finished before the kill was flown again"
+    assert keys[: len(before)] == before
+    whole = tune(config, tmp_path / "whole", evaluate=_evaluator(), workers=2, progress=None)
+    assert resumed.knee == whole.knee
+    rows = lambda d: list(csv.reader((d / "front.csv").open()))  # noqa: E731
+    assert rows(out) == rows(tmp_path / "whole")
