@@ -60,9 +60,10 @@ def write_figures(
                        facecolors="none", edgecolors="k", lw=0.8)  # fmt: skip
     ax.set_xlabel("touchdown past the threshold, m")
     ax.set_ylabel("cross-track of the CG, m (+ right)")
+    xs = frame["touchdown_x_m"].to_numpy(dtype=float)
+    xs = xs[np.isfinite(xs)]
     ax.set_xlim(
-        min(-20.0, float(np.nanmin(frame["touchdown_x_m"], initial=0.0)) - 20),
-        max(900.0, float(np.nanmax(frame["touchdown_x_m"], initial=0.0)) + 20),
+        min(-20.0, float(xs.min(initial=0.0)) - 20), max(900.0, float(xs.max(initial=0.0)) + 20)
     )
     ax.set_ylim(-y_ac - 5, y_ac + 5)
     ax.legend(fontsize=7, loc="upper right")
@@ -74,7 +75,7 @@ def write_figures(
     n = max(len(controllers), 1)
     fig, axes = plt.subplots(1, n, figsize=(3.2 * n + 1, 3.2), sharey=True, squeeze=False)
     sinks = frame["sink_rate_fps"].to_numpy(dtype=float)
-    hi = max(crit.sink_structural_fps, float(np.nanmax(sinks, initial=0.0))) + 0.5
+    hi = max(crit.sink_structural_fps, float(sinks[np.isfinite(sinks)].max(initial=0.0))) + 0.5
     bins = np.linspace(0.0, hi, 30)
     for ax, c in zip(axes[0], controllers, strict=False):
         v = frame.loc[frame["controller"] == c, "sink_rate_fps"].to_numpy(dtype=float)
