@@ -23,7 +23,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import sys
 import time
 import uuid
 from collections.abc import Iterator
@@ -43,6 +42,7 @@ from coordland.montecarlo.table import (
     write_rows,
     write_table,
 )
+from coordland.progress import Progress
 
 CAMPAIGN_FILE = "campaign.json"
 RUNS_DIR = "runs"
@@ -264,44 +264,6 @@ class _Campaign:
         return out
 
 
-def _progress(total: int, enabled: bool) -> Any:
-    try:
-        from coordland.progress import Progress  # type: ignore[import-not-found]
-    except ImportError:  # issue 13's progress bar not installed: a line per run
-        return _Lines(total, enabled)
-    return Progress(total=total, description="mc", unit="run", enabled=enabled)
-
-
-class _Lines:
-    """A plain progress line every ~10 s (until coordland.progress is there)."""
-
-    def __init__(self, total: int, enabled: bool):
-        self.total, self.enabled, self.done = total, enabled, 0
-        self.t0 = self.last = time.monotonic()
-
-    def __enter__(self) -> _Lines:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        if self.enabled and self.done:
-            self._line()
-
-    def update(self, advance: int = 1, status: str = "") -> None:
-        self.done += advance
-        now = time.monotonic()
-        if self.enabled and (now - self.last >= 10.0 or self.done == self.total):
-            self.last = now
-            self._line(status)
-
-    def _line(self, status: str = "") -> None:
-        rate = self.done / max(time.monotonic() - self.t0, 1e-9)
-        print(
-            f"mc: {self.done}/{self.total} runs, {rate:.3f} runs/s {status}",
-            file=sys.stderr,
-            flush=True,
-        )
-
-
 def run_campaign(
     spec: CampaignSpec,
     out_dir: Path,
@@ -343,7 +305,8 @@ def run_campaign(
                 for stale in camp.folder(c).glob("*.partial"):
                     stale.unlink()
             pending = camp.pending()
-            with _progress(total, progress) as bar:
+            t_fly = time.perf_counter()
+            with Progress(total=total, description="mc", unit="run", enabled=progress) as bar:
                 done_before = None
                 while True:
                     batch = [camp.job(d, c) for d, c in _take(pending, size)]
@@ -356,7 +319,10 @@ def run_campaign(
 
                     def on_outcome(o: Outcome[Any], batch: list[FlyJob] = batch) -> None:
                         camp.record(batch[o.index], o)
-                        bar.update(advance=1, status=f"{len(camp.failed)} failed")
+                        rate = camp.flown / max(time.perf_counter() - t_fly, 1e-9)
+                        bar.update(
+                            advance=1, status=f"{len(camp.failed)} failed · {rate:.3f} run/s"
+                        )
 
                     runner.run(fly_one, batch, on_outcome)
             return _finish(camp, t0)
