@@ -12,7 +12,7 @@ from foxglove.messages import FrameTransforms, LocationFix, Log, SceneUpdate
 from mcap.reader import make_reader
 
 from coordland.log import schemas
-from coordland.log.fields import COMMAND_FIELDS, STATE_FIELDS, TOUCHDOWN_FIELDS
+from coordland.log.fields import COMMAND_FIELDS, FAULT_FIELDS, STATE_FIELDS, TOUCHDOWN_FIELDS
 from coordland.log.writer import RunLogWriter, RunwayDrawing
 
 pytestmark = pytest.mark.unit
@@ -141,7 +141,7 @@ def foxglove_parsable(schema: dict[str, Any], where: str = "$") -> list[str]:
     return problems
 
 
-ALL_SCHEMAS = [schemas.STATE, schemas.COMMAND, schemas.TOUCHDOWN] + [
+ALL_SCHEMAS = [schemas.STATE, schemas.COMMAND, schemas.TOUCHDOWN, schemas.FAULT] + [
     s for s, _ in FOXGLOVE.values()
 ]
 
@@ -158,6 +158,7 @@ def test_row_schemas_follow_the_field_lists() -> None:
         (schemas.STATE, STATE_FIELDS),
         (schemas.COMMAND, COMMAND_FIELDS),
         (schemas.TOUCHDOWN, TOUCHDOWN_FIELDS),
+        (schemas.FAULT, FAULT_FIELDS),
     ):
         assert list(schema["properties"]) == list(fields)
         assert schema["required"] == list(fields)
@@ -188,6 +189,10 @@ def test_written_payloads_validate_against_their_schemas(tmp_path: Path) -> None
         log.state("a1", 0.1, values)
         log.command("a1", 0.1, (0.1, True, 1.0, 2.0, 1.0, 2.0, 0.5, 0.5, "tvc_rate"))
         log.touchdown("a1", 0.2, (0.2, 3.0, 300.0, 0.5, 130.0, 6.0, 1.2))
+        fault = {"t_s": 0.3, "kind": "elevator_stuck", "description": "elevator_stuck @ 0.3 s",
+                 "property": "fcs/elevator/actuator/malfunction/fail_stuck", "value": 1.0,
+                 "position_deg": -1.5}  # fmt: skip
+        log.message("/a2/fault", 0.3, fault, "coordland.Fault", schemas.FAULT)
     checked = set()
     with path.open("rb") as f:
         for schema, _, message in make_reader(f).iter_messages():
