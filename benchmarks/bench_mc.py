@@ -48,14 +48,19 @@ def main() -> int:
         for w in (1, 2):
             wall, flights, landings = measure(spec, w)
             best[w] = min(best.get(w, float("inf")), wall)
-            print(f"round {r + 1}: {w} worker(s): {wall:.1f} s, {landings}/{flights} landed", file=sys.stderr)
+            print(
+                f"round {r + 1}: {w} worker(s): {wall:.1f} s, {landings}/{flights} landed",
+                file=sys.stderr,
+            )
     per_worker_1 = flights / best[1]
     rate_2 = flights / best[2]
     print(f"machine: {os.cpu_count()} cores, shared with other work (load average "
           f"{os.getloadavg()[0]:.1f}); {args.runs} runs x 3 vehicles, {args.controller}")  # fmt: skip
     print(f"1 worker : {per_worker_1:.3f} vehicle landings/s ({best[1] / args.runs:.2f} s per run)")
     print(f"2 workers: {rate_2:.3f} vehicle landings/s, {rate_2 / 2:.3f} per worker")
-    print(f"scaling 1 -> 2 workers: {rate_2 / per_worker_1:.2f}x, efficiency {rate_2 / (2 * per_worker_1):.2f} (1.0 = linear)")
+    print(
+        f"scaling 1 -> 2 workers: {rate_2 / per_worker_1:.2f}x, efficiency {rate_2 / (2 * per_worker_1):.2f} (1.0 = linear)"
+    )
     return 0
 
 
