@@ -187,7 +187,7 @@ def build_parser() -> argparse.ArgumentParser:
     )  # fmt: skip
     mc.add_argument("scenario", nargs="?", default=None)
     mc.add_argument(
-        "--campaign", default=None, metavar="FILE", help="campaign TOML (scripts/mc_*.toml)"
+        "--campaign", default=None, metavar="FILE", help="campaign TOML (scripts/campaigns/*.toml)"
     )
     mc.add_argument("--runs", type=positive_int, default=None)
     mc.add_argument("--controller", default=None, choices=sorted(CONTROLLERS), metavar="NAME",

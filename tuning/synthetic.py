@@ -60,7 +60,8 @@ class SyntheticEvaluator:
         # like the MCAP writer: NAME.partial while writing, renamed at the end, never over a file
         # that appeared meanwhile (what an orphan of a killed run would do to a resumed one)
         partial = log.with_name(log.name + ".partial")
-        with open(partial, "x", encoding="utf-8") as f:
+        existed = log.exists()
+        with open(partial, "w", encoding="utf-8") as f:
             f.write(
                 json.dumps(
                     {"x": list(job.x), "f": [f1, f2], "mean_u": float(u.mean()), "pid": os.getpid()}
@@ -69,7 +70,7 @@ class SyntheticEvaluator:
             f.flush()
         if self.delay_s > 0:
             time.sleep(self.delay_s)
-        if log.exists():
+        if not existed and log.exists():
             raise RuntimeError(f"{log} appeared while writing")
         os.replace(partial, log)
         data = json.loads(log.read_text())

@@ -1,6 +1,6 @@
 """Campaign specifications: what a Monte Carlo campaign flies, validated key by key.
 
-A campaign is a TOML file (``scripts/mc_*.toml`` are examples) or a :class:`CampaignSpec` built
+A campaign is a TOML file (``scripts/campaigns/*.toml`` are examples) or a :class:`CampaignSpec` built
 in code. Every error is an :class:`~coordland.errors.InputError` naming the file and the key.
 
 A dispersion value is a number (fixed), ``{ uniform = [lo, hi] }``, ``{ normal = [mean, sd] }``

@@ -14,7 +14,7 @@ from coordland.montecarlo.inject import atmosphere
 from coordland.paths import jsbsim_root
 
 pytestmark = pytest.mark.unit
-SCRIPTS = jsbsim_root() / "scripts"
+SCRIPTS = jsbsim_root() / "scripts" / "campaigns"
 V3 = ("a1", "a2", "a3")
 
 
@@ -26,7 +26,7 @@ def test_the_issue_example_parses_as_written() -> None:
     assert spec.faults == (FaultSpec("elevator_stuck", "a2", Distribution.fixed(60.0)),)
 
 
-@pytest.mark.parametrize("name", sorted(p.name for p in SCRIPTS.glob("mc_*.toml")))
+@pytest.mark.parametrize("name", sorted(p.name for p in SCRIPTS.glob("*.toml")))
 def test_every_shipped_campaign_loads(name: str) -> None:
     assert load_campaign(SCRIPTS / name).runs >= 1
 
