@@ -99,12 +99,14 @@ def prepare(spec: CampaignSpec) -> _Prepared:
     from coordland.controllers.registry import ControllerOptions, controller_factory
     from coordland.jsbsim_inputs import validate_script
     from coordland.paths import jsbsim_root
+    from coordland.preflight import check_jsbsim_files
     from coordland.scenario import load_scenario, resolve_scenario_path
     from coordland.vehicle import read_aircraft_info
 
     root = jsbsim_root()
     path = resolve_scenario_path(spec.scenario, root / "scripts")
     scenario = load_scenario(path, root / "scripts")
+    check_jsbsim_files(scenario, root)  # a broken aircraft file: one line here, not per child
     names = tuple(v.name for v in scenario.vehicles)
     for i, f in enumerate(spec.faults):
         where = f"{spec.source} [[faults]] #{i + 1}"
