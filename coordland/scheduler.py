@@ -24,14 +24,15 @@ _FORM = "an address like tcp://HOST:PORT (e.g. tcp://127.0.0.1:8786)"
 
 
 def parse_scheduler(address: object) -> tuple[str, str, int]:
-    """(scheme, host, port) of ``tcp://HOST:PORT`` / ``tls://HOST:PORT`` (IPv6 as ``[::1]``)."""
+    """(scheme, host, port) of ``tcp://HOST:PORT`` / ``tls://HOST:PORT`` / ``HOST:PORT`` (tcp,
+    as Dask reads it); IPv6 as ``[::1]``."""
     where = f"--scheduler {address!r}"
     if not isinstance(address, str) or not address.strip():
         raise InputError(f"{where}: must be {_FORM}")
     text = address.strip()
     scheme, sep, rest = text.partition("://")
-    if not sep:
-        raise InputError(f"{where}: no protocol; must be {_FORM}")
+    if not sep:  # dask.distributed reads HOST:PORT as tcp://HOST:PORT
+        scheme, rest = "tcp", text
     if scheme not in SCHEMES:
         raise InputError(f"{where}: protocol {scheme!r} is not one of {', '.join(SCHEMES)}")
     rest = rest.rstrip("/")

@@ -24,10 +24,11 @@ from coordland.scheduler import PROBE_TIMEOUT_S, check_scheduler, parse_schedule
 pytestmark = pytest.mark.unit
 
 MALFORMED = [
-    ("garbage", "no protocol"),
+    ("garbage", "no port"),
+    ("tcp:/127.0.0.1:8786", "not a host name"),
+    ("127.0.0.1", "no port"),
     ("", "must be an address"),
     ("   ", "must be an address"),
-    ("127.0.0.1:8786", "no protocol"),
     ("http://127.0.0.1:8786", "protocol 'http'"),
     ("ucx://127.0.0.1:8786", "protocol 'ucx'"),
     ("tcp://", "no port"),
@@ -60,6 +61,7 @@ def test_malformed_addresses(address: str, words: str) -> None:
         ("tls://sched.example.org:8786/", ("tls", "sched.example.org", 8786)),
         ("tcp://[::1]:8786", ("tcp", "::1", 8786)),
         ("  tcp://localhost:1  ", ("tcp", "localhost", 1)),
+        ("127.0.0.1:8786", ("tcp", "127.0.0.1", 8786)),  # Dask's default protocol
     ],
 )
 def test_well_formed_addresses_parse(address: str, parsed: tuple[str, str, int]) -> None:
