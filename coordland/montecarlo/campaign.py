@@ -237,9 +237,8 @@ class _Campaign:
                     for r in outcome.result]  # fmt: skip
         else:
             if "StorageError" in outcome.error:
-                raise InputError(
-                    f"{folder}: cannot write the run log: {outcome.error.split(': ', 1)[-1].split(';')[0]}"
-                )
+                detail = outcome.error.split(": ", 1)[-1].split(";")[0].split(" (at ")[0]
+                raise InputError(f"{folder}: cannot write the run log: {detail}")
             for stale in folder.glob(f".mc_{run:04d}.{self.token}.mcap*"):
                 stale.unlink()
             first = outcome.error.splitlines()[0] if outcome.error else "failed"
@@ -326,7 +325,13 @@ def run_campaign(
                             advance=1, status=f"{len(camp.failed)} failed · {rate:.3f} run/s"
                         )
 
-                    runner.run(fly_one, batch, on_outcome)
+                    try:
+                        runner.run(fly_one, batch, on_outcome)
+                    except InputError:
+                        # bad input is the one line on stderr: no closing progress line (plain mode)
+                        if getattr(bar, "_rich", None) is None:
+                            bar.enabled = False
+                        raise
             return _finish(camp, t0)
         except OSError as exc:
             if exc.errno in STORAGE_ERRNOS or isinstance(
