@@ -36,12 +36,21 @@ test-slow: setup
 bench: setup
 	for b in benchmarks/bench_*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done
 
-# Re-create the shipped RMNC weights: fly the fuzzy teacher (coordinated and not), then train.
+# Re-create the shipped RMNC weights (docs/rmnc.md): fly the fuzzy teacher over dispersed flights
+# (calm coordinated and not, three Monte Carlo runs with wind and Milspec turbulence), hold out
+# a2's whole flights, and test on logs never trained on: unseen turbulence seeds and the in-trail
+# scenario.
+T := runs/teacher
 rmnc-weights: setup
-	rm -rf runs/teacher controllers/data/rmnc_default.json controllers/data/rmnc_default.png
-	$(BIN)/coordland run --controller fuzzy --out runs/teacher --no-progress
-	$(BIN)/coordland run --controller fuzzy --out runs/teacher --no-coordination --name three_ship_fuzzy_nocoord --no-progress
-	$(BIN)/coordland train --from runs/teacher/three_ship_fuzzy_s2.mcap runs/teacher/three_ship_fuzzy_nocoord.mcap --out controllers/data/rmnc_default.json
+	rm -rf $(T) controllers/data/rmnc_default.json controllers/data/rmnc_default.png
+	$(BIN)/coordland run --controller fuzzy --out $(T) --no-progress --name calm
+	$(BIN)/coordland run --controller fuzzy --out $(T) --no-progress --no-coordination --name calm_nocoord
+	$(BIN)/coordland mc --runs 3 --controller fuzzy --wind-max-kts 15 --turbulence 3 --seed 101 --workers 2 --out $(T)/turb_train
+	$(BIN)/coordland mc --runs 2 --controller fuzzy --wind-max-kts 15 --turbulence 3 --seed 201 --workers 2 --out $(T)/turb_test
+	$(BIN)/coordland mc three_ship_in_trail --runs 1 --controller fuzzy --wind-max-kts 15 --turbulence 3 --seed 301 --out $(T)/in_trail_test
+	$(BIN)/coordland train --from $(T)/calm.mcap $(T)/calm_nocoord.mcap $(T)/turb_train/runs/*.mcap \
+		--holdout a2 --test $(T)/turb_test/runs/*.mcap $(T)/in_trail_test/runs/*.mcap \
+		--out controllers/data/rmnc_default.json
 
 clean:
 	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache

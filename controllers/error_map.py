@@ -1,39 +1,102 @@
 """Controllers that map the paper's three errors to the two deflections (fuzzy, rough neural).
 
 The paper's fuzzy and neural controllers take e_α = α - α_d, e_γ = γ - γ_d and e_ḣ = ḣ - ḣ_d
-and output the TVC and elevator angles (section 3.1). Here their output is an *increment* on the
-trim point (the paper calls the outputs "angle changes"): δe = δe_trim + δe_map + δe_I and
-δT = δT_map, where δe_trim is the trimmed elevator at the start of the run and δe_I a slow
-integral of e_ḣ that removes the steady-state error a static map leaves (an addition beyond the
-paper, gain ``ki_deg_per_ft``, 0 disables it). The request goes to the allocator, which honours
-it inside the position and rate limits. On the runway the JSBSim rollout law takes over.
+and output the TVC and elevator angles (section 3.1). Here the map's outputs are *increments*
+on the trim point (the paper calls them "angle changes"):
+
+    δT = δT_map(e)                 δe = δe_trim + δe_map(e) [+ the augmentations below]
+
+with δe_trim the trimmed elevator read at the first step. The map carries its own input
+normalisation and output gains (they are fuzzy parameters: ``FuzzySpec.scaling``, tuned by
+NSGA-II); nothing outside the map scales it. The request goes, unclipped, to the allocator,
+which enforces the position and rate limits (``check_controller`` sees the raw request). On
+the runway the JSBSim rollout law takes over.
+
+**Augmentation** — helper loops that are *not* the paper's, each explicit, named and off unless
+selected (``coordland run --augmentation none|NAME[,NAME...]`` or the ``augmentation`` block of
+the fuzzy parameter file):
+
+``damper``
+    pitch-rate damper, δe += k_q·q, its share bounded by ``damper_limit_deg``;
+``integral``
+    slow integral of e_ḣ, δe += k_i ∫e_ḣ dt, bounded by ``integral_limit_deg``;
+``alpha_filter``
+    reference filter: α_d is α low-passed with ``alpha_tau_s`` instead of the trim α, so the
+    α input acts on fast α excursions only.
+
+Each step's telemetry logs every part's share (``damper_deg``, ``integral_deg``,
+``alpha_d_deg``), zero when the part is off, so an ablation reads each share from the log.
 """
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import ClassVar
 
 from coordland.controllers.base import Observation, PitchCommand
+from coordland.errors import InputError
 from coordland.model import VehicleModel
 
 LIMIT_DEG = 20.0  # paper Table 2
+#: The named augmentations, in the order they are applied and logged.
+AUGMENTATIONS: tuple[str, ...] = ("damper", "integral", "alpha_filter")
+
+
+def parse_augmentation(text: str) -> tuple[str, ...]:
+    """``"none"`` -> (), ``"all"`` -> every part, ``"damper,integral"`` -> those (any order,
+    returned in :data:`AUGMENTATIONS` order); InputError naming the valid values otherwise."""
+    words = [w.strip() for w in text.split(",") if w.strip()]
+    if words == ["none"]:
+        return ()
+    if words == ["all"]:
+        return AUGMENTATIONS
+    bad = [w for w in words if w not in AUGMENTATIONS]
+    if bad or not words:
+        raise InputError(
+            f"augmentation {text!r}: valid: none, all, or a comma-separated list of "
+            f"{', '.join(AUGMENTATIONS)}"
+        )
+    return tuple(a for a in AUGMENTATIONS if a in words)
 
 
 @dataclass(frozen=True, slots=True)
-class MapLoop:
-    """The loop around the paper's map (not part of the map itself): output gains, a pitch-rate
-    damper, a slow α reference and a slow integral on the altitude-rate error. Defaults chosen
-    by hand on the ce500tvc at 115 KCAS (docs/controllers.md): the bare map (about 2.6 deg of
-    elevator per deg of attitude error, no damping) drives the short-period mode unstable."""
+class Augmentation:
+    """Which helper loops fly around the map, and their gains (defaults: docs/controllers.md)."""
 
-    ki_deg_per_ft: float = 0.05  # elevator deg per ft of accumulated ḣ error (+: nose down)
-    limit_deg: float = 5.0  # bound of the integral's elevator share
-    elevator_gain: float = 0.4  # scale on the map's elevator output
-    tvc_gain: float = 1.0  # scale on the map's TVC output
-    kq_deg_per_dps: float = 0.3  # pitch damper: elevator deg per deg/s of q (nose-up q: TE down)
-    alpha_tau_s: float = 2.0  # α_d = α low-passed with this time constant (0: the trim α)
+    enabled: tuple[str, ...] = ()
+    kq_deg_per_dps: float = 0.3  # damper: elevator deg per deg/s of q (nose-up q: TE down)
+    damper_limit_deg: float = 5.0  # bound of the damper's elevator share
+    ki_deg_per_ft: float = 0.05  # integral: elevator deg per ft of accumulated ḣ error
+    integral_limit_deg: float = 5.0  # bound of the integral's elevator share
+    alpha_tau_s: float = 2.0  # alpha_filter: α_d = α low-passed with this time constant
+
+    def __post_init__(self) -> None:
+        bad = [a for a in self.enabled if a not in AUGMENTATIONS]
+        if bad or len(set(self.enabled)) != len(self.enabled):
+            raise InputError(
+                f"augmentation: enabled must list distinct names of {', '.join(AUGMENTATIONS)},"
+                f" got {list(self.enabled)}"
+            )
+        for name in ("kq_deg_per_dps", "damper_limit_deg", "ki_deg_per_ft", "integral_limit_deg"):
+            v = getattr(self, name)
+            if (
+                isinstance(v, bool)
+                or not isinstance(v, int | float)
+                or not math.isfinite(v)
+                or v < 0
+            ):
+                raise InputError(f"augmentation: {name} must be a finite number >= 0, got {v!r}")
+        v = self.alpha_tau_s
+        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v) or v <= 0:
+            raise InputError(f"augmentation: alpha_tau_s must be a finite number > 0, got {v!r}")
+
+    def with_enabled(self, enabled: tuple[str, ...]) -> Augmentation:
+        return replace(self, enabled=tuple(a for a in AUGMENTATIONS if a in enabled))
+
+    def on(self, name: str) -> bool:
+        return name in self.enabled
 
 
 class ErrorMapController(ABC):
@@ -41,8 +104,8 @@ class ErrorMapController(ABC):
 
     name: ClassVar[str] = "error-map"
 
-    def __init__(self, integrator: MapLoop | None = None):
-        self.integrator = integrator or MapLoop()
+    def __init__(self, augmentation: Augmentation | None = None):
+        self.augmentation = augmentation if augmentation is not None else Augmentation()
         self._tel: dict[str, float | bool] = {}
 
     @abstractmethod
@@ -57,6 +120,10 @@ class ErrorMapController(ABC):
         """Hook for subclasses that blend another output in (the mimetic mode)."""
         return u
 
+    def identity(self) -> dict[str, object]:
+        """What flew, for the run metadata (subclasses add their parameters' hashes)."""
+        return {"augmentation": list(self.augmentation.enabled)}
+
     def reset(self, model: VehicleModel, seed: int) -> None:
         self.model = model
         self.trim_elevator_deg: float | None = None
@@ -70,11 +137,9 @@ class ErrorMapController(ABC):
         if obs.wow:
             self._tel = {**self._tel, "on_ground": True}
             return PitchCommand(None, None)
-        refs, k, dt = obs.refs, self.integrator, obs.dt_s
+        refs, k, dt = obs.refs, self.augmentation, obs.dt_s
         alpha_d = refs.alpha_d_deg
-        if (
-            k.alpha_tau_s > 0
-        ):  # slow α reference: the α input damps the short period, allows a flare
+        if k.on("alpha_filter"):  # reference filter: the α input damps fast α excursions only
             a = self.alpha_ref_deg if self.alpha_ref_deg is not None else refs.alpha_d_deg
             alpha_d = self.alpha_ref_deg = a + (obs.alpha_deg - a) * dt / (k.alpha_tau_s + dt)
         e = (
@@ -83,17 +148,19 @@ class ErrorMapController(ABC):
             obs.hdot_fps - refs.hdot_d_fps,
         )
         u = self._extra(obs, e, self._map(*e))
-        self.integral_deg += k.ki_deg_per_ft * e[2] * dt
-        self.integral_deg = max(-k.limit_deg, min(k.limit_deg, self.integral_deg))
-        tvc = max(-LIMIT_DEG, min(LIMIT_DEG, k.tvc_gain * u[0]))
-        elevator = (
-            self.trim_elevator_deg + k.elevator_gain * u[1] + k.kq_deg_per_dps * obs.q_dps
-            + self.integral_deg
-        )  # fmt: skip
-        elevator = max(-LIMIT_DEG, min(LIMIT_DEG, elevator))
+        damper = 0.0
+        if k.on("damper"):
+            lim = k.damper_limit_deg
+            damper = max(-lim, min(lim, k.kq_deg_per_dps * obs.q_dps))
+        if k.on("integral"):
+            lim = k.integral_limit_deg
+            self.integral_deg = max(-lim, min(lim, self.integral_deg + k.ki_deg_per_ft * e[2] * dt))
+        tvc = u[0]
+        elevator = self.trim_elevator_deg + u[1] + damper + self.integral_deg
         self._tel = {
             **self._tel, "on_ground": False, "e_alpha_deg": e[0], "e_gamma_deg": e[1], "e_hdot_fps": e[2],
             "u_tvc_deg": u[0], "u_elevator_deg": u[1], "integral_deg": self.integral_deg,
+            "damper_deg": damper, "alpha_d_deg": alpha_d, "trim_elevator_deg": self.trim_elevator_deg,
         }  # fmt: skip
         return PitchCommand(elevator, tvc)
 

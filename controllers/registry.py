@@ -8,6 +8,7 @@ from pathlib import Path
 
 from coordland.controllers.base import Controller
 from coordland.controllers.baseline import BaselineController
+from coordland.controllers.error_map import Augmentation
 from coordland.errors import InputError
 
 
@@ -17,6 +18,18 @@ class ControllerOptions:
 
     params: Path | None = None  # a parameter file (fuzzy rule base, sliding-mode gains)
     weights: Path | None = None  # a trained network (rmnc)
+    #: the helper loops of the fuzzy / rmnc controllers (coordland.controllers.error_map
+    #: AUGMENTATIONS); None: what the parameter file's ``augmentation`` block enables
+    augmentation: tuple[str, ...] | None = None
+
+
+AUGMENTED = ("fuzzy", "rmnc", "rmnc-mimetic")
+
+
+def _loop(spec_augmentation: Augmentation | None, options: ControllerOptions) -> Augmentation:
+    """The augmentation a fuzzy / rmnc controller flies with: the file's, the CLI's choice of parts."""
+    base = spec_augmentation if spec_augmentation is not None else Augmentation()
+    return base if options.augmentation is None else base.with_enabled(options.augmentation)
 
 
 Factory = Callable[[ControllerOptions], Callable[[], Controller]]
@@ -25,6 +38,8 @@ Factory = Callable[[ControllerOptions], Callable[[], Controller]]
 def _baseline(options: ControllerOptions) -> Callable[[], Controller]:
     if options.params is not None or options.weights is not None:
         raise InputError("controller 'baseline' takes neither --params nor --weights")
+    if options.augmentation is not None:
+        raise InputError("controller 'baseline' takes no --augmentation")
     return BaselineController
 
 
@@ -37,6 +52,8 @@ def _smc(options: ControllerOptions) -> Callable[[], Controller]:
 
     if options.weights is not None:
         raise InputError("controller 'smc' takes no --weights")
+    if options.augmentation is not None:
+        raise InputError("controller 'smc' takes no --augmentation (fuzzy, rmnc, rmnc-mimetic do)")
     params = load_smc_params(options.params or DEFAULT_PARAMS)
     return lambda: SlidingModeController(params)
 
@@ -49,22 +66,26 @@ def _fuzzy(options: ControllerOptions) -> Callable[[], Controller]:
     if options.weights is not None:
         raise InputError("controller 'fuzzy' takes no --weights")
     spec = FuzzySpec.load(options.params or DEFAULT_SPEC_PATH)
-    return lambda: FuzzyController(spec)
+    loop = _loop(spec.augmentation, options)
+    return lambda: FuzzyController(spec, loop)
 
 
 def _rmnc(options: ControllerOptions) -> Callable[[], Controller]:
+    """The network flies on the loop of its teacher's parameter file: the augmentation block of
+    ``--params`` (a fuzzy data file; only that block is read), default the shipped fuzzy file."""
+    from coordland.controllers.fuzzy.engine import DEFAULT_SPEC_PATH
+    from coordland.controllers.fuzzy.spec import FuzzySpec
     from coordland.controllers.rmnc.controller import DEFAULT_WEIGHTS, RmncController
     from coordland.controllers.rmnc.network import load_weights
 
-    if options.params is not None:
-        raise InputError("controller 'rmnc' takes --weights, not --params")
     path = options.weights or DEFAULT_WEIGHTS
     if not path.exists():
         raise InputError(
             f"weights file {path} not found (coordland train --from RUNS... --out FILE)"
         )
     net = load_weights(path)
-    return lambda: RmncController(net)
+    loop = _loop(FuzzySpec.load(options.params or DEFAULT_SPEC_PATH).augmentation, options)
+    return lambda: RmncController(net, loop, str(path))
 
 
 def _mimetic(options: ControllerOptions) -> Callable[[], Controller]:
@@ -75,7 +96,8 @@ def _mimetic(options: ControllerOptions) -> Callable[[], Controller]:
 
     spec = FuzzySpec.load(options.params or DEFAULT_SPEC_PATH)
     initial = load_weights(options.weights) if options.weights is not None else None
-    return lambda: MimeticController(spec, MimeticSettings(), initial)
+    loop = _loop(spec.augmentation, options)
+    return lambda: MimeticController(spec, MimeticSettings(), initial, loop)
 
 
 CONTROLLERS: dict[str, Factory] = {

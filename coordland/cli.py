@@ -36,6 +36,15 @@ def _out_dir(text: str) -> Path:
     return path
 
 
+def _augmentation(text: str) -> tuple[str, ...]:
+    from coordland.controllers.error_map import parse_augmentation
+
+    try:
+        return parse_augmentation(text)
+    except InputError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
 def parameters_record(params: Path | None, weights: Path | None) -> str:
     """The ``parameters`` entry of a log's ``run`` metadata: which files the controller was
     given, their SHA-256, and a parameter file's content, so a log says what it flew."""
@@ -99,6 +108,11 @@ def build_parser() -> argparse.ArgumentParser:
         "--weights", type=Path, default=None, metavar="FILE", help="trained network (rmnc)"
     )
     run.add_argument(
+        "--augmentation", type=_augmentation, default=None, metavar="none|NAME[,NAME...]",
+        help="helper loops of fuzzy/rmnc around the map: none, all, or damper, integral, "
+        "alpha_filter (default: the parameter file's augmentation block)",
+    )  # fmt: skip
+    run.add_argument(
         "--duration", type=positive_float, default=None, metavar="S", help="time limit override (s)"
     )
     run.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
@@ -150,6 +164,13 @@ def build_parser() -> argparse.ArgumentParser:
                     help="combine upper/lower neurons by averaging (paper) or a trained weight")  # fmt: skip
     tr.add_argument("--epochs", type=positive_int, default=300, help="maximum LM epochs (300)")
     tr.add_argument("--seed", type=seed, default=2)
+    tr.add_argument("--holdout", nargs="+", default=(), metavar="VEHICLE",
+                    help="hold out these vehicles' whole flights (early stopping, in-distribution "
+                    "error); default: a random 20 %% of the samples")  # fmt: skip
+    tr.add_argument("--test", nargs="+", type=Path, default=(), metavar="RUN",
+                    help="fuzzy logs never trained on: their error is reported (out of distribution)")  # fmt: skip
+    tr.add_argument("--teacher-params", type=Path, default=None, metavar="FILE",
+                    help="the teacher's fuzzy file the logs were flown with (default: the shipped one)")  # fmt: skip
     tr.set_defaults(func=cmd_train)
 
     cmp = sub.add_parser(
@@ -178,6 +199,10 @@ def build_parser() -> argparse.ArgumentParser:
                     help="default: the scenario's controller")  # fmt: skip
     mc.add_argument("--params", default=None, metavar="FILE")
     mc.add_argument("--weights", default=None, metavar="FILE")
+    mc.add_argument(
+        "--augmentation", type=_augmentation, default=None, metavar="none|NAME[,NAME...]",
+        help="helper loops of fuzzy/rmnc (as for run)",
+    )  # fmt: skip
     mc.add_argument("--out", required=True, metavar="DIR")
     mc.add_argument("--seed", type=seed, default=2)
     mc.add_argument(
@@ -222,6 +247,7 @@ def cmd_mc(args: argparse.Namespace) -> int:
         turbulence_wind_kts=args.turbulence_wind_kts, workers=args.workers, scheduler=args.scheduler,
         params=str(Path(args.params).resolve()) if args.params else None,
         weights=str(Path(args.weights).resolve()) if args.weights else None,
+        augmentation=args.augmentation,
     )  # fmt: skip
     from coordland.controllers.registry import ControllerOptions, controller_factory
     from coordland.paths import jsbsim_root
@@ -231,7 +257,8 @@ def cmd_mc(args: argparse.Namespace) -> int:
     scenario_path = resolve_scenario_path(args.scenario, root / "scripts")
     controller = args.controller or load_scenario(scenario_path, root / "scripts").controller
     controller_factory(controller, ControllerOptions(
-        Path(config.params) if config.params else None, Path(config.weights) if config.weights else None
+        Path(config.params) if config.params else None, Path(config.weights) if config.weights else None,
+        config.augmentation,
     ))  # fmt: skip
     config = dataclasses.replace(config, scenario=str(scenario_path), controller=controller)
     out_dir = _out_dir(args.out).resolve()
@@ -268,12 +295,28 @@ def cmd_train(args: argparse.Namespace) -> int:
         raise InputError("--hidden and --epochs must be >= 1")
     result = train(
         TrainOptions(
-            tuple(args.runs), args.out, args.hidden, args.combination, args.epochs, args.seed
-        )
+            tuple(args.runs),
+            args.out,
+            args.hidden,
+            args.combination,
+            args.epochs,
+            args.seed,
+            tuple(args.holdout),
+            tuple(args.test),
+            args.teacher_params,
+        )  # fmt: skip
     )
-    frac = ", ".join(f"{100 * f:.2f} %" for f in result.holdout_rms_frac)
-    print(f"wrote {args.out} and {args.out.with_suffix('.png')}: held-out RMS (δT, δe) = {frac} of range, "
-          f"{len(result.history)} epochs, stop: {result.stop_reason}")  # fmt: skip
+    print(f"wrote {args.out} and {args.out.with_suffix('.png')}: {len(result.history)} epochs, "
+          f"stop: {result.stop_reason}")  # fmt: skip
+    from coordland.controllers.rmnc.network import load_weights
+
+    evaluation = load_weights(args.out).metadata.get("evaluation", {})
+    assert isinstance(evaluation, dict)
+    for name, ev in evaluation.items():
+        rms = ", ".join(f"{r:.4f}" for r in ev["rms_deg"])
+        frac = ", ".join(f"{100 * f:.2f} %" for f in ev["rms_frac_of_range"])
+        print(f"  {name}: {len(ev['flights'])} flights, {ev['n_samples']} samples, RMS (δT, δe) = "
+              f"{rms} deg ({frac} of range)")  # fmt: skip
     return 0
 
 
@@ -327,7 +370,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         resolve_scenario_path(args.scenario, root / "scripts"), root / "scripts"
     )
     args.controller = args.controller or scenario.controller
-    make = controller_factory(args.controller, ControllerOptions(args.params, args.weights))
+    make = controller_factory(
+        args.controller, ControllerOptions(args.params, args.weights, args.augmentation)
+    )
     out_dir = _out_dir(args.out)
     stem = args.name or f"{scenario.name}_{args.controller}_s{args.seed}"
     if not stem or "/" in stem or stem.startswith("."):

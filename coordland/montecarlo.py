@@ -40,6 +40,7 @@ class McConfig:
     timeout_s: float = 900.0
     params: str | None = None
     weights: str | None = None
+    augmentation: tuple[str, ...] | None = None  # fuzzy / rmnc helper loops (None: the file's)
 
     def __post_init__(self) -> None:
         if self.runs < 1:
@@ -112,7 +113,7 @@ def fly_one(job: McJob) -> list[dict[str, object]]:
     root = jsbsim_root()
     scenario = load_scenario(resolve_scenario_path(c.scenario, root / "scripts"), root / "scripts")
     options = ControllerOptions(
-        Path(c.params) if c.params else None, Path(c.weights) if c.weights else None
+        Path(c.params) if c.params else None, Path(c.weights) if c.weights else None, c.augmentation
     )
     make = controller_factory(c.controller, options)
     params = json.dumps({"monte_carlo_run": job.index, "wind_kts": job.wind_kts, "wind_from_deg": job.wind_from_deg,

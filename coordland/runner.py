@@ -4,6 +4,7 @@ vehicle's controller stepped at the controller rate, everything written to one M
 from __future__ import annotations
 
 import contextlib
+import json
 import math
 import os
 import sys
@@ -229,6 +230,9 @@ def _run_scenario(
     ref_lat = scenario.runway.threshold_lat_deg
     ref_lon = scenario.runway.threshold_lon_deg
     metadata = run_metadata(scenario, controller_name, options.seed, options.parameters)
+    identity = getattr(flights[0].controller, "identity", None) if flights else None
+    if callable(identity):  # what flew (weights and spec hashes, augmentation), for every caller
+        metadata["controller_identity"] = json.dumps(identity(), sort_keys=True)
     coordinator = None
     if scenario.coordination.enabled:
         names = tuple(f.vehicle.name for f in flights)

@@ -4,10 +4,17 @@ The training data is read from MCAP logs of runs flown by the ``fuzzy`` controll
 ``/V/controller`` channel holds, at every controller step, the three errors the teacher saw
 (e_alpha_deg, e_gamma_deg, e_hdot_fps) and the map outputs it gave (u_tvc_deg, u_elevator_deg).
 Samples on the runway are left out (the rollout law flies there).
+
+Honest evaluation (docs/rmnc.md): the held-out set is made of **whole flights** (every flight
+of the vehicles named by ``holdout_vehicles``), not a random subset of time-correlated samples;
+it drives early stopping and gives the in-distribution error. ``tests`` are logs never trained
+on (another scenario, turbulence seeds never flown in training): their error is the
+out-of-distribution figure. All of it goes into the weights file's training record.
 """
 
 from __future__ import annotations
 
+import json
 import shlex
 import sys
 from dataclasses import dataclass
@@ -15,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from coordland.controllers.rmnc.network import RoughNetConfig, save_weights
+from coordland.controllers.rmnc.network import RoughNet, RoughNetConfig, save_weights
 from coordland.controllers.rmnc.train import TrainResult, plot_training, train_lm
 from coordland.errors import InputError
 from coordland.log.reader import read_run, read_topic
@@ -33,11 +40,32 @@ class TrainOptions:
     combination: str = "average"
     epochs: int = 300
     seed: int = 2
+    holdout_vehicles: tuple[str, ...] = ()  # whole flights held out (default: a random split)
+    tests: tuple[Path, ...] = ()  # logs never trained on: the out-of-distribution error
+    teacher_params: Path | None = None  # the teacher's fuzzy file (default: the shipped one)
 
 
-def training_data(paths: tuple[Path, ...]) -> tuple[np.ndarray, np.ndarray]:
-    """(x, y) from the fuzzy teacher's logs, in the order given (vehicles in log order)."""
-    xs, ys = [], []
+@dataclass(frozen=True, slots=True)
+class Flight:
+    """One vehicle's airborne samples from one log."""
+
+    path: Path
+    vehicle: str
+    x: np.ndarray
+    y: np.ndarray
+
+
+def _teacher_identity(path: Path, metadata: dict[str, str]) -> str:
+    text = metadata.get("controller_identity", "")
+    try:
+        return str(json.loads(text).get("fuzzy_spec_sha256", "")) if text else ""
+    except (ValueError, AttributeError):
+        raise InputError(f"run log {path}: malformed controller_identity metadata") from None
+
+
+def read_flights(paths: tuple[Path, ...]) -> tuple[list[Flight], set[str]]:
+    """Every vehicle's airborne (x, y) in the logs, and the teacher spec hashes they record."""
+    flights, specs = [], set()
     for path in paths:
         run = read_run(path)
         controller = run.metadata.get("controller", "")
@@ -45,6 +73,9 @@ def training_data(paths: tuple[Path, ...]) -> tuple[np.ndarray, np.ndarray]:
             raise InputError(
                 f"run log {path}: flown by {controller!r}, not by the fuzzy teacher ({', '.join(TEACHERS)})"
             )
+        sha = _teacher_identity(path, run.metadata)
+        if sha:
+            specs.add(sha)
         for vehicle in run.vehicles:
             frame = read_topic(path, f"/{vehicle}/controller")
             missing = [c for c in INPUTS + OUTPUTS + ("on_ground",) if c not in frame.columns]
@@ -53,14 +84,53 @@ def training_data(paths: tuple[Path, ...]) -> tuple[np.ndarray, np.ndarray]:
                     f"run log {path}: /{vehicle}/controller lacks {', '.join(missing)}"
                 )
             airborne = frame[~frame["on_ground"].astype(bool)]
-            xs.append(airborne[list(INPUTS)].to_numpy(dtype=np.float64))
-            ys.append(airborne[list(OUTPUTS)].to_numpy(dtype=np.float64))
-    x = np.concatenate(xs) if xs else np.zeros((0, 3))
+            flights.append(
+                Flight(
+                    path,
+                    vehicle,
+                    airborne[list(INPUTS)].to_numpy(dtype=np.float64),
+                    airborne[list(OUTPUTS)].to_numpy(dtype=np.float64),
+                )
+            )
+    return flights, specs
+
+
+def training_data(paths: tuple[Path, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """(x, y) from the fuzzy teacher's logs, in the order given (vehicles in log order)."""
+    flights, _ = read_flights(paths)
+    x = np.concatenate([f.x for f in flights]) if flights else np.zeros((0, 3))
     if len(x) < 50:
         raise InputError(
             f"only {len(x)} training samples in {len(paths)} log(s); fly the fuzzy controller first"
         )
-    return x, np.concatenate(ys)
+    return x, np.concatenate([f.y for f in flights])
+
+
+def _errors(net: RoughNet, flights: list[Flight], box: np.ndarray, rng_out: np.ndarray) -> dict:
+    x = np.concatenate([f.x for f in flights])
+    y = np.concatenate([f.y for f in flights])
+    err = net.forward(np.clip(x, box[:, 0], box[:, 1])) - y
+    rms = np.sqrt(np.mean(err**2, axis=0))
+    return {
+        "flights": [f"{f.path.name}:{f.vehicle}" for f in flights],
+        "n_samples": int(len(x)),
+        "rms_deg": rms.tolist(),
+        "max_abs_deg": np.abs(err).max(axis=0).tolist(),
+        "rms_frac_of_range": (rms / np.where(rng_out > 0, rng_out, 1.0)).tolist(),
+    }
+
+
+def teacher_box(params: Path | None) -> tuple[np.ndarray, str]:
+    """The physical input box the teacher clips to (universe / input gain), and its spec hash."""
+    from coordland.controllers.fuzzy.controller import spec_sha256
+    from coordland.controllers.fuzzy.engine import DEFAULT_SPEC_PATH
+    from coordland.controllers.fuzzy.spec import FuzzySpec
+
+    spec = FuzzySpec.load(params or DEFAULT_SPEC_PATH)
+    box = np.array(
+        [[v.universe[0] / g, v.universe[1] / g] for v, g in zip(spec.inputs, spec.scaling.input_gain, strict=True)]
+    )  # fmt: skip
+    return box, spec_sha256(spec)
 
 
 def train(options: TrainOptions) -> TrainResult:
@@ -71,17 +141,61 @@ def train(options: TrainOptions) -> TrainResult:
             raise InputError(f"{target} exists; refusing to overwrite it")
     if not out.parent.is_dir():
         raise InputError(f"--out {out}: directory {out.parent} does not exist")
-    x, y = training_data(options.runs)
+    box, teacher_sha = teacher_box(options.teacher_params)
+    flights, specs = read_flights(options.runs)
+    tests, test_specs = read_flights(options.tests) if options.tests else ([], set())
+    foreign = sorted((specs | test_specs) - {teacher_sha})
+    if foreign:
+        raise InputError(
+            f"the logs were flown by a fuzzy teacher other than {options.teacher_params or 'the shipped one'} "
+            f"(spec sha256 {foreign[0][:12]}...); pass its file with --teacher-params"
+        )
+    x = np.concatenate([f.x for f in flights]) if flights else np.zeros((0, 3))
+    if len(x) < 50:
+        raise InputError(
+            f"only {len(x)} training samples in {len(options.runs)} log(s); fly the fuzzy controller first"
+        )
+    y = np.concatenate([f.y for f in flights])
+    held = [f.vehicle in options.holdout_vehicles for f in flights]
+    unknown = sorted(set(options.holdout_vehicles) - {f.vehicle for f in flights})
+    if unknown:
+        raise InputError(f"--holdout {', '.join(unknown)}: no such vehicle in the training logs")
+    mask = np.concatenate([np.full(len(f.x), h) for f, h in zip(flights, held, strict=True)])
+    x = np.clip(x, box[:, 0], box[:, 1])  # what the teacher's rule base saw
     config = RoughNetConfig(n_hidden=options.n_hidden, combination=options.combination)
     command = (
         "coordland train " + " ".join(shlex.quote(a) for a in sys.argv[2:])
         if len(sys.argv) > 2
         else None
     )
+    extra: dict[str, object] = {
+        "input_box": box.tolist(),
+        "teacher_spec_sha256": teacher_sha,
+        "holdout_flights": [f"{f.path.name}:{f.vehicle}" for f, h in zip(flights, held, strict=True) if h],
+    }  # fmt: skip
     result = train_lm(
-        x, y, config, epochs=options.epochs, seed=options.seed, data_sources=options.runs,
-        command=command,
+        x, y, config, epochs=options.epochs, seed=options.seed,
+        data_sources=options.runs + options.tests, command=command,
+        holdout_mask=mask if mask.any() else None, input_scale=np.abs(box).max(axis=1),
+        extra_metadata=extra,
     )  # fmt: skip
-    save_weights(result.net, out)
+    rng_out = np.ptp(y, axis=0)
+    evaluation: dict[str, object] = {
+        "train": _errors(result.net, [f for f, h in zip(flights, held, strict=True) if not h], box, rng_out)
+    }  # fmt: skip
+    if mask.any():
+        evaluation["held_out_flights"] = _errors(
+            result.net, [f for f, h in zip(flights, held, strict=True) if h], box, rng_out
+        )
+    for path in options.tests:
+        evaluation[f"test:{path.name}"] = _errors(
+            result.net, [f for f in tests if f.path == path], box, rng_out
+        )
+    meta = dict(result.net.metadata)
+    meta["evaluation"] = evaluation
+    net = RoughNet(
+        result.net.config, result.net.params, result.net.input_scale, result.net.output_scale, meta
+    )
+    save_weights(net, out)
     plot_training(result, png)
     return result

@@ -2,19 +2,31 @@
 
 from __future__ import annotations
 
+import hashlib
+import json
 from typing import ClassVar
 
-from coordland.controllers.error_map import ErrorMapController, MapLoop
+from coordland.controllers.error_map import Augmentation, ErrorMapController
 from coordland.controllers.fuzzy.engine import MamdaniEngine
 from coordland.controllers.fuzzy.spec import FuzzySpec
+
+
+def spec_sha256(spec: FuzzySpec) -> str:
+    """Identifies what the engine evaluates: the canonical JSON of the spec (notes included)."""
+    text = json.dumps(spec.to_dict(), sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()
 
 
 class FuzzyController(ErrorMapController):
     name: ClassVar[str] = "fuzzy"
 
-    def __init__(self, spec: FuzzySpec, integrator: MapLoop | None = None):
-        super().__init__(integrator)
+    def __init__(self, spec: FuzzySpec, augmentation: Augmentation | None = None):
+        super().__init__(augmentation if augmentation is not None else spec.augmentation)
         self.engine = MamdaniEngine(spec)
+        self._sha = spec_sha256(spec)
+
+    def identity(self) -> dict[str, object]:
+        return {**super().identity(), "fuzzy_spec_sha256": self._sha}
 
     def _map(
         self, e_alpha_deg: float, e_gamma_deg: float, e_hdot_fps: float

@@ -6,12 +6,13 @@ rate) and two outputs (TVC nozzle angle and elevator angle, degrees), defined en
 
 Inference, per output:
 
+0. multiply each input by its ``scaling.input_gain`` (the map's input normalisation);
 1. clip each input to its universe (pyfuzzylite's ``lock_range=True``; its default does not clip);
 2. memberships ``mu = exp(-(x - c)**2 / (2 sigma**2))`` (Eq. 7);
 3. rule strength ``w = AND(mu_a, mu_b)`` (min or product);
 4. implication ``min(w, mu_out(y))`` or ``w * mu_out(y)``, aggregation ``max`` over the rules;
 5. centroid on the midpoints of ``resolution`` equal cells of the output universe;
-6. multiply by the output's ``sign``.
+6. multiply by the output's ``sign`` and its ``scaling.output_gain``.
 
 If every rule strength underflows to zero (impossible with Gaussian sets in double precision
 for the shipped universes) the output is 0.0, not NaN.
@@ -95,6 +96,8 @@ class MamdaniEngine:
         # inputs: clip bounds, centres, 1 / (2 sigma^2)
         self._lo = np.array([v.universe[0] for v in spec.inputs])
         self._hi = np.array([v.universe[1] for v in spec.inputs])
+        self._gin = np.array(spec.scaling.input_gain, dtype=np.float64)
+        self._gin_t = tuple(float(g) for g in spec.scaling.input_gain)
         self._c = np.array([[s.centre for s in v.sets] for v in spec.inputs])  # (3, 7)
         self._k = np.array([[0.5 / s.width**2 for s in v.sets] for v in spec.inputs])
         # outputs: grids and membership grids, padded to a common set count with zero rows
@@ -108,8 +111,9 @@ class MamdaniEngine:
             for k, s in enumerate(o.sets):
                 self._m[j, k] = np.exp(-((self._y[j] - s.centre) ** 2) / (2.0 * s.width**2))
         self._m_flat = self._m.reshape(n_out * n_sets, res)
-        self._sign = np.array([float(o.sign) for o in spec.outputs])
-        self._sign_t = tuple(float(o.sign) for o in spec.outputs)
+        gout = spec.scaling.output_gain
+        self._sign = np.array([float(o.sign) * g for o, g in zip(spec.outputs, gout, strict=True)])
+        self._sign_t = tuple(float(x) for x in self._sign)
         # rule bases: input columns and, per rule (i, j) in row-major order, the output set index
         self._pairs: list[tuple[int, int]] = []
         self._conseq: list[np.ndarray] = []  # (49,) output set index per flattened (i, j)
@@ -152,8 +156,8 @@ class MamdaniEngine:
 
     # -- batched -------------------------------------------------------------------------
     def memberships(self, x: np.ndarray) -> np.ndarray:
-        """Membership of each (clipped) input in each set, shape (n, 3, 7)."""
-        xc = np.clip(self._check_batch(x), self._lo, self._hi)
+        """Membership of each (normalised, clipped) input in each set, shape (n, 3, 7)."""
+        xc = np.clip(self._check_batch(x) * self._gin, self._lo, self._hi)
         return np.exp(-((xc[:, :, None] - self._c[None]) ** 2) * self._k[None])
 
     def activations(self, x: np.ndarray) -> np.ndarray:
@@ -169,6 +173,18 @@ class MamdaniEngine:
                 if sel.size:
                     act[:, j, k] = w[:, sel].max(axis=1)
         return act
+
+    def rule_strengths(self, x: np.ndarray) -> np.ndarray:
+        """Firing strength of every rule, shape (n, 2, 49): per output's rule base, the rules in
+        row-major order of (label of its first input, label of its second input)."""
+        mu = self.memberships(x)
+        n = mu.shape[0]
+        out = np.empty((n, len(self._pairs), len(INPUT_LABELS) ** 2))
+        for j, (p, q) in enumerate(self._pairs):
+            a, b = mu[:, p, :, None], mu[:, q, None, :]
+            w = np.minimum(a, b) if self._and_min else a * b
+            out[:, j] = w.reshape(n, -1)
+        return out
 
     def evaluate(self, x: np.ndarray) -> np.ndarray:
         """Outputs for each row of ``x``.
@@ -226,7 +242,7 @@ class MamdaniEngine:
         for i, x in enumerate(xs):
             if not math.isfinite(x):
                 raise InputError(f"fuzzy engine input: {INPUT_NAMES[i]} is not finite ({x})")
-            xs[i] = min(max(x, self._lo_t[i]), self._hi_t[i])
+            xs[i] = min(max(x * self._gin_t[i], self._lo_t[i]), self._hi_t[i])
         mu = np.exp(-((np.array(xs)[:, None] - self._c) ** 2) * self._k).ravel()
         a1, a2 = mu[self._r_first], mu[self._r_second]
         w = np.minimum(a1, a2) if self._and_min else a1 * a2

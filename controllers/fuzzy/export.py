@@ -9,7 +9,8 @@ Mapping of the operators: AND min -> ``fl.Minimum``, product -> ``fl.AlgebraicPr
 implication likewise; aggregation max -> ``fl.Maximum``; centroid -> ``fl.Centroid(resolution)``.
 Inputs get ``lock_range=True`` (pyfuzzylite's default, False, does not clip to the universe);
 outputs get ``default_value=0.0`` (our engine's value when no rule fires) and no lock. The output
-``sign`` has no pyfuzzylite equivalent: :func:`evaluate_fuzzylite` applies it afterwards.
+``sign`` and the ``scaling`` gains have no pyfuzzylite equivalent: :func:`evaluate_fuzzylite`
+multiplies the inputs by the input gains before and the outputs by sign and gain afterwards.
 """
 
 from __future__ import annotations
@@ -74,12 +75,13 @@ def evaluate_fuzzylite(engine: Any, spec: FuzzySpec, x: np.ndarray) -> np.ndarra
 
     pyfuzzylite 8 accepts arrays as input values and evaluates them in one ``process()``.
     """
-    arr = np.atleast_2d(np.asarray(x, dtype=np.float64))
+    arr = np.atleast_2d(np.asarray(x, dtype=np.float64)) * np.array(spec.scaling.input_gain)
     for name, column in zip(INPUT_NAMES, arr.T, strict=True):
         engine.input_variable(name).value = column.copy()
     engine.process()
     out = np.column_stack([np.atleast_1d(v.value) for v in engine.output_variables])
-    return out * np.array([float(o.sign) for o in spec.outputs])
+    gains = spec.scaling.output_gain
+    return out * np.array([float(o.sign) * g for o, g in zip(spec.outputs, gains, strict=True)])
 
 
 def to_fll(spec: FuzzySpec, decimals: int = 9) -> str:

@@ -27,6 +27,7 @@ import os
 from pathlib import Path
 from typing import Any, NoReturn
 
+from coordland.controllers.error_map import Augmentation
 from coordland.controllers.fuzzy.spec import (
     FuzzySpec,
     GaussianSet,
@@ -35,6 +36,7 @@ from coordland.controllers.fuzzy.spec import (
     OutputSpec,
     Rule,
     RuleBase,
+    Scaling,
 )
 from coordland.errors import InputError
 
@@ -107,7 +109,10 @@ def spec_from_dict(data: Any, origin: str = "<dict>") -> FuzzySpec:
     """Build and validate a spec from the parsed JSON form; ``origin`` names it in errors."""
     rd = _Reader(origin)
     top = rd.obj(
-        data, "top level", ("format", "operators", "inputs", "outputs", "rule_bases"), ("notes",)
+        data,
+        "top level",
+        ("format", "operators", "inputs", "outputs", "rule_bases"),
+        ("notes", "scaling", "augmentation"),
     )
     if top["format"] != FORMAT:
         rd.fail("format", f"expected {FORMAT!r}, got {top['format']!r}")
@@ -179,6 +184,30 @@ def spec_from_dict(data: Any, origin: str = "<dict>") -> FuzzySpec:
                 notes=rd.str_(d.get("notes", ""), f"{w}.notes"),
             )
         )
+    scaling = Scaling()
+    if "scaling" in top:
+        sc = rd.obj(top["scaling"], "scaling", ("input_gain", "output_gain"), ("notes",))
+        gin = [
+            rd.num(g, "scaling.input_gain")
+            for g in rd.list_(sc["input_gain"], "scaling.input_gain")
+        ]
+        gout = [
+            rd.num(g, "scaling.output_gain")
+            for g in rd.list_(sc["output_gain"], "scaling.output_gain")
+        ]
+        if len(gin) != 3 or len(gout) != 2:
+            rd.fail(
+                "scaling",
+                f"expected 3 input gains and 2 output gains, got {len(gin)} and {len(gout)}",
+            )
+        scaling = Scaling(
+            (gin[0], gin[1], gin[2]),
+            (gout[0], gout[1]),
+            rd.str_(sc.get("notes", ""), "scaling.notes"),
+        )
+    augmentation = None
+    if "augmentation" in top:
+        augmentation = _augmentation(rd, top["augmentation"])
     return FuzzySpec(
         operators=operators,
         inputs=tuple(inputs),
@@ -186,7 +215,31 @@ def spec_from_dict(data: Any, origin: str = "<dict>") -> FuzzySpec:
         rule_bases=tuple(bases),
         notes=rd.str_(top.get("notes", ""), "notes"),
         origin=origin,
+        scaling=scaling,
+        augmentation=augmentation,
     )
+
+
+_AUGMENTATION_NUMBERS = (
+    "kq_deg_per_dps", "damper_limit_deg", "ki_deg_per_ft", "integral_limit_deg", "alpha_tau_s",
+)  # fmt: skip
+
+
+def _augmentation(rd: _Reader, x: Any) -> Augmentation:
+    d = rd.obj(x, "augmentation", ("enabled",), (*_AUGMENTATION_NUMBERS, "notes"))
+    names = tuple(
+        rd.str_(n, "augmentation.enabled") for n in rd.list_(d["enabled"], "augmentation.enabled")
+    )
+    values = {k: rd.num(d[k], f"augmentation.{k}") for k in _AUGMENTATION_NUMBERS if k in d}
+    try:
+        return Augmentation(enabled=names, **values)  # type: ignore[arg-type]
+    except InputError as exc:
+        rd.fail("augmentation", str(exc).removeprefix("augmentation: "))
+
+
+def augmentation_to_dict(aug: Augmentation) -> dict[str, object]:
+    """The ``augmentation`` block of a fuzzy data file."""
+    return {"enabled": list(aug.enabled)} | {k: getattr(aug, k) for k in _AUGMENTATION_NUMBERS}
 
 
 def _no_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
@@ -245,32 +298,44 @@ def spec_to_dict(spec: FuzzySpec) -> dict[str, object]:
         d = _with_notes({"output": rb.output, "inputs": list(rb.inputs)}, rb.notes)
         d["rules"] = rules
         rule_bases.append(d)
-    return _with_notes(
-        {"format": FORMAT},
-        spec.notes,
-    ) | {
-        "operators": _with_notes(
-            {
-                "and": ops.and_op,
-                "implication": ops.implication,
-                "aggregation": ops.aggregation,
-                "defuzzification": ops.defuzzification,
-                "resolution": ops.resolution,
-            },
-            ops.notes,
-        ),
-        "inputs": [
-            _with_notes({"name": v.name, "universe": list(v.universe)}, v.notes)
-            | {"sets": _sets_dict(v.sets)}
-            for v in spec.inputs
-        ],
-        "outputs": [
-            _with_notes({"name": v.name, "universe": list(v.universe), "sign": v.sign}, v.notes)
-            | {"sets": _sets_dict(v.sets)}
-            for v in spec.outputs
-        ],
-        "rule_bases": rule_bases,
-    }
+    extra: dict[str, object] = {}
+    sc = spec.scaling
+    if sc != Scaling():
+        extra["scaling"] = _with_notes(
+            {"input_gain": list(sc.input_gain), "output_gain": list(sc.output_gain)}, sc.notes
+        )
+    if spec.augmentation is not None:
+        extra["augmentation"] = augmentation_to_dict(spec.augmentation)
+    return (
+        _with_notes(
+            {"format": FORMAT},
+            spec.notes,
+        )
+        | extra
+        | {
+            "operators": _with_notes(
+                {
+                    "and": ops.and_op,
+                    "implication": ops.implication,
+                    "aggregation": ops.aggregation,
+                    "defuzzification": ops.defuzzification,
+                    "resolution": ops.resolution,
+                },
+                ops.notes,
+            ),
+            "inputs": [
+                _with_notes({"name": v.name, "universe": list(v.universe)}, v.notes)
+                | {"sets": _sets_dict(v.sets)}
+                for v in spec.inputs
+            ],
+            "outputs": [
+                _with_notes({"name": v.name, "universe": list(v.universe), "sign": v.sign}, v.notes)
+                | {"sets": _sets_dict(v.sets)}
+                for v in spec.outputs
+            ],
+            "rule_bases": rule_bases,
+        }
+    )
 
 
 def _format(x: object, indent: int) -> str:
@@ -279,6 +344,8 @@ def _format(x: object, indent: int) -> str:
     inner = "  " * (indent + 1)
     if isinstance(x, dict):
         if "label" in x or "if" in x:
+            return json.dumps(x)
+        if "input_gain" in x or "enabled" in x:
             return json.dumps(x)
         items = [f"{inner}{json.dumps(k)}: {_format(v, indent + 1)}" for k, v in x.items()]
         return "{\n" + ",\n".join(items) + "\n" + pad + "}"

@@ -21,6 +21,7 @@ from typing import Literal
 
 import numpy as np
 
+from coordland.controllers.error_map import Augmentation
 from coordland.errors import InputError
 
 #: Input columns, in the order of :meth:`MamdaniEngine.evaluate`'s columns. Each is
@@ -37,6 +38,11 @@ AND_OPERATORS: tuple[str, ...] = ("min", "product")
 IMPLICATION_OPERATORS: tuple[str, ...] = ("min", "product")
 #: Bounds on the centroid resolution (number of equal cells of the output universe).
 RESOLUTION_RANGE: tuple[int, int] = (10, 100_000)
+#: Names of the scaling gains in the parameter vector (after every centre and width).
+SCALING_NAMES: tuple[str, ...] = (
+    *(f"scaling.input_gain.{n}" for n in INPUT_NAMES),
+    *(f"scaling.output_gain.{n}" for n in OUTPUT_NAMES),
+)
 
 
 @dataclass(frozen=True, slots=True)
@@ -114,6 +120,21 @@ class Operators:
 
 
 @dataclass(frozen=True, slots=True)
+class Scaling:
+    """Input normalisation and output gains of the map (fuzzy parameters, tuned by NSGA-II).
+
+    The engine evaluates the rule base on ``input_gain[i] * e_i`` (then clipped to the input's
+    universe) and returns ``output_gain[j] * sign_j * centroid_j``. So the physical error that
+    reaches an input set's centre is ``centre / input_gain``: the gains decide which part of the
+    rule base flight exercises, the universes and sets stay the paper's seven-set partition.
+    """
+
+    input_gain: tuple[float, float, float] = (1.0, 1.0, 1.0)  # per INPUT_NAMES entry
+    output_gain: tuple[float, float] = (1.0, 1.0)  # per OUTPUT_NAMES entry
+    notes: str = ""
+
+
+@dataclass(frozen=True, slots=True)
 class FuzzySpec:
     """A complete, validated Mamdani controller definition.
 
@@ -127,6 +148,10 @@ class FuzzySpec:
     rule_bases: tuple[RuleBase, ...]
     notes: str = ""
     origin: str = field(default="<fuzzy spec>", compare=False)
+    scaling: Scaling = Scaling()
+    #: the helper loops around the map (``coordland.controllers.error_map.Augmentation``); None:
+    #: the file has no ``augmentation`` block (the controller's defaults apply)
+    augmentation: Augmentation | None = None
 
     def __post_init__(self) -> None:
         _validate(self)
@@ -167,19 +192,24 @@ class FuzzySpec:
     def parameter_names(self) -> tuple[str, ...]:
         """Names of :meth:`parameter_vector`'s entries: ``"<variable>.<label>.centre|width"``.
 
-        Order: inputs then outputs, each variable's sets in order, centre before width.
+        Order: inputs then outputs, each variable's sets in order, centre before width; then
+        the scaling gains, ``"scaling.input_gain.<input>"`` and ``"scaling.output_gain.<output>"``.
         """
-        return tuple(
-            f"{v.name}.{s.label}.{part}"
-            for v in self._variables()
-            for s in v.sets
-            for part in ("centre", "width")
+        return (
+            tuple(
+                f"{v.name}.{s.label}.{part}"
+                for v in self._variables()
+                for s in v.sets
+                for part in ("centre", "width")
+            )
+            + SCALING_NAMES
         )
 
     def parameter_vector(self) -> np.ndarray:
         """Every centre and width as one float64 vector, in :meth:`parameter_names` order."""
         return np.array(
-            [x for v in self._variables() for s in v.sets for x in (s.centre, s.width)],
+            [x for v in self._variables() for s in v.sets for x in (s.centre, s.width)]
+            + [*self.scaling.input_gain, *self.scaling.output_gain],
             dtype=np.float64,
         )
 
@@ -203,6 +233,12 @@ class FuzzySpec:
         for v in self._variables():
             sets = tuple(replace(s, centre=next(values), width=next(values)) for s in v.sets)
             new_vars.append(replace(v, sets=sets))
+        gains = [next(values) for _ in SCALING_NAMES]
+        scaling = replace(
+            self.scaling,
+            input_gain=(gains[0], gains[1], gains[2]),
+            output_gain=(gains[3], gains[4]),
+        )
         k = len(self.inputs)
         return FuzzySpec(
             operators=self.operators,
@@ -211,6 +247,8 @@ class FuzzySpec:
             rule_bases=self.rule_bases,
             notes=self.notes,
             origin=where,
+            scaling=scaling,
+            augmentation=self.augmentation,
         )
 
 
@@ -218,6 +256,7 @@ def default_bounds(
     spec: FuzzySpec,
     centre_fraction: float = 0.45,
     width_range: tuple[float, float] = (0.1, 1.5),
+    gain_factor: float = 3.0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Box bounds ``(lo, hi)`` on :meth:`FuzzySpec.parameter_vector` for the tuner.
 
@@ -226,6 +265,7 @@ def default_bounds(
     box keeps the centres strictly increasing and :meth:`FuzzySpec.with_parameters` accepts it.
     Each width lies in ``width_range`` times the mean spacing ``(hi - lo) / (n_sets - 1)`` of
     its variable's universe (the default files' widths are 0.4247 of it: neighbours cross at 0.5).
+    Each scaling gain lies in ``[g / gain_factor, g * gain_factor]`` around the spec's own ``g``.
     """
     if not 0.0 < centre_fraction < 0.5:
         raise InputError(
@@ -245,6 +285,11 @@ def default_bounds(
             gap_right = centres[i + 1] - c if i + 1 < len(centres) else c - centres[i - 1]
             lo += [max(u_lo, c - centre_fraction * gap_left), w_lo_frac * spacing]
             hi += [min(u_hi, c + centre_fraction * gap_right), w_hi_frac * spacing]
+    if not (math.isfinite(gain_factor) and gain_factor > 1.0):
+        raise InputError(f"default_bounds: gain_factor must be > 1, got {gain_factor}")
+    for g in (*spec.scaling.input_gain, *spec.scaling.output_gain):
+        lo.append(g / gain_factor)
+        hi.append(g * gain_factor)
     return np.array(lo, dtype=np.float64), np.array(hi, dtype=np.float64)
 
 
@@ -328,6 +373,21 @@ def _validate(spec: FuzzySpec) -> None:
         _check_sets(where, w.universe, w.sets)
         if isinstance(w.sign, bool) or w.sign not in (1, -1):
             raise InputError(f"{where}: sign must be 1 or -1, got {w.sign!r}")
+
+    sc = spec.scaling
+    for label, gains, names in (
+        ("input_gain", sc.input_gain, INPUT_NAMES),
+        ("output_gain", sc.output_gain, OUTPUT_NAMES),
+    ):
+        if len(gains) != len(names):
+            raise InputError(
+                f"{o}: scaling.{label} must have {len(names)} entries, got {len(gains)}"
+            )
+        for name, g in zip(names, gains, strict=True):
+            if not _finite(g) or g <= 0.0:
+                raise InputError(
+                    f"{o}: scaling.{label} for {name} must be a finite number > 0, got {g!r}"
+                )
 
     bases = tuple(rb.output for rb in spec.rule_bases)
     if bases != OUTPUT_NAMES:

@@ -1,8 +1,11 @@
 """The ``rmnc`` controllers: the Rough Mimetic Neural Controller in the loop (paper section 3.2).
 
 - :class:`RmncController` flies a trained rough network (weights file from ``coordland train``):
-  the same three errors in, (δT, δe) out, on the same trim + integral structure as the fuzzy
-  teacher (controllers/error_map.py), evaluated by the numpy forward pass (no torch per step).
+  the same three errors in, (δT, δe) out, on the same trim + augmentation structure as the fuzzy
+  teacher (controllers/error_map.py), evaluated by the numpy forward pass (no torch per step, no
+  fuzzy engine: nothing of the teacher is built). Its inputs are clipped to the box the teacher
+  clips to (``input_box`` in the weights file's training record, the teacher's universes divided
+  by its input gains), so outside the trained region the network sees what the teacher saw.
 - :class:`MimeticController` is the mimetic mode of Fig. 2: the fuzzy teacher flies while the
   network learns online from it (controllers/rmnc/mimetic.py); once the network's error has stayed
   under the threshold it takes command. Telemetry logs who is in command at every step.
@@ -15,7 +18,7 @@ from pathlib import Path
 from typing import ClassVar
 
 from coordland.controllers.base import Observation
-from coordland.controllers.error_map import ErrorMapController, MapLoop
+from coordland.controllers.error_map import Augmentation, ErrorMapController
 from coordland.controllers.fuzzy.engine import MamdaniEngine
 from coordland.controllers.fuzzy.spec import FuzzySpec
 from coordland.controllers.rmnc.mimetic import MimeticLearner
@@ -25,16 +28,45 @@ from coordland.model import VehicleModel
 DEFAULT_WEIGHTS = Path(__file__).resolve().parents[1] / "data" / "rmnc_default.json"
 
 
+def input_box(net: RoughNet) -> tuple[tuple[float, float], ...] | None:
+    """The teacher's input box from the weights file's training record (None if absent)."""
+    box = net.metadata.get("input_box")
+    if not isinstance(box, list) or len(box) != 3:
+        return None
+    out = []
+    for pair in box:
+        if not (isinstance(pair, list) and len(pair) == 2):
+            return None
+        lo, hi = (float(v) for v in pair)
+        if not lo < hi:
+            return None
+        out.append((lo, hi))
+    return tuple(out)
+
+
 class RmncController(ErrorMapController):
     name: ClassVar[str] = "rmnc"
 
-    def __init__(self, net: RoughNet, integrator: MapLoop | None = None):
-        super().__init__(integrator)
+    def __init__(
+        self, net: RoughNet, augmentation: Augmentation | None = None, weights_file: str = ""
+    ):
+        super().__init__(augmentation)
         self.net = net
+        self._box = input_box(net)
+        self._sha = net.weights_sha256()
+        self._file = weights_file
+
+    def identity(self) -> dict[str, object]:
+        return {**super().identity(), "weights_sha256": self._sha, "weights_file": self._file}
 
     def _map(
         self, e_alpha_deg: float, e_gamma_deg: float, e_hdot_fps: float
     ) -> tuple[float, float]:
+        if self._box is not None:
+            (a0, a1), (g0, g1), (h0, h1) = self._box
+            e_alpha_deg = min(max(e_alpha_deg, a0), a1)
+            e_gamma_deg = min(max(e_gamma_deg, g0), g1)
+            e_hdot_fps = min(max(e_hdot_fps, h0), h1)
         return self.net.forward_one(e_alpha_deg, e_gamma_deg, e_hdot_fps)
 
 
@@ -52,8 +84,14 @@ class MimeticSettings:
 class MimeticController(ErrorMapController):
     name: ClassVar[str] = "rmnc-mimetic"
 
-    def __init__(self, spec: FuzzySpec, settings: MimeticSettings, initial: RoughNet | None = None):
-        super().__init__()
+    def __init__(
+        self,
+        spec: FuzzySpec,
+        settings: MimeticSettings,
+        initial: RoughNet | None = None,
+        augmentation: Augmentation | None = None,
+    ):
+        super().__init__(augmentation if augmentation is not None else spec.augmentation)
         self.teacher = MamdaniEngine(spec)
         self.settings = settings
         self.initial = initial

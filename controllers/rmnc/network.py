@@ -316,6 +316,19 @@ class RoughNet:
         object.__setattr__(self, "_w2", np.ascontiguousarray(w2))
         object.__setattr__(self, "_b2", params["b2"] * out_s)
 
+    def weights_sha256(self) -> str:
+        """Identifies the network that flies: layout, scales and every explicit array (float64,
+        little-endian, in sorted name order); the metadata is not part of it."""
+        import hashlib
+
+        h = hashlib.sha256(json.dumps(self.config.to_dict(), sort_keys=True).encode())
+        for arr in (self.input_scale, self.output_scale):
+            h.update(np.ascontiguousarray(arr, dtype="<f8").tobytes())
+        for name in sorted(self.params):
+            h.update(name.encode())
+            h.update(np.ascontiguousarray(self.params[name], dtype="<f8").tobytes())
+        return h.hexdigest()
+
     def hidden(self, x: FloatArray) -> FloatArray:
         """Hidden outputs o_j (Eq. 9), shape (n, n_hidden), for physical inputs x (n, n_inputs)."""
         p, cfg = self.params, self.config

@@ -204,6 +204,8 @@ def train_lm(
     theta0: FloatArray | None = None,
     data_sources: Sequence[str | Path] = (),
     command: str | None = None,
+    holdout_mask: NDArray[np.bool_] | None = None,
+    extra_metadata: dict[str, object] | None = None,
 ) -> TrainResult:
     """Fit a rough network to teacher data (x -> y) with Levenberg-Marquardt (Eq. 10).
 
@@ -236,6 +238,12 @@ def train_lm(
         Warm-start raw parameters; default :func:`rough_nn.init_raw` with ``seed``.
     data_sources, command
         Provenance for the weights file metadata (files are hashed with SHA-256).
+    holdout_mask
+        Which samples to hold out (e.g. whole flights), instead of a random
+        ``holdout_fraction``: a random split of time-correlated samples makes the held-out
+        error optimistic.
+    extra_metadata
+        Merged into the weights file's training record.
     """
     x = np.asarray(x, dtype=np.float64)
     y = np.asarray(y, dtype=np.float64)
@@ -255,8 +263,14 @@ def train_lm(
     rng = np.random.default_rng(seed)
     n = x.shape[0]
     perm = rng.permutation(n)
-    n_hold = int(round(holdout_fraction * n))
-    hold_idx, train_idx = np.sort(perm[:n_hold]), np.sort(perm[n_hold:])
+    if holdout_mask is not None:
+        hm = np.asarray(holdout_mask, dtype=bool)
+        if hm.shape != (n,) or hm.all() or not hm.any():
+            raise InputError("train_lm: holdout_mask must mark some, not all, of the samples")
+        hold_idx, train_idx = np.flatnonzero(hm), np.flatnonzero(~hm)
+    else:
+        n_hold = int(round(holdout_fraction * n))
+        hold_idx, train_idx = np.sort(perm[:n_hold]), np.sort(perm[n_hold:])
     theta_np = init_raw(config, rng) if theta0 is None else np.array(theta0, dtype=np.float64)
     if theta_np.shape != (config.n_params,):
         raise InputError(
@@ -305,6 +319,8 @@ def train_lm(
         "wall_s": round(wall_s, 3),
         "versions": {"python": platform.python_version(), "numpy": np.__version__,
                      "torch": torch.__version__, "coordland": coordland_version},
+        "holdout": "given mask" if holdout_mask is not None else "random samples",
+        **(extra_metadata or {}),
     }  # fmt: skip
     net = net_from_raw(theta, config, in_s, out_s, meta)
     mask = np.zeros(n, dtype=bool)

@@ -15,6 +15,7 @@ from coordland.controllers.fuzzy.spec import (
     INPUT_LABELS,
     INPUT_NAMES,
     OUTPUT_NAMES,
+    SCALING_NAMES,
     FuzzySpec,
     default_bounds,
 )
@@ -211,10 +212,12 @@ def test_wrong_format_tag(tmp_path: Path, raw: dict) -> None:
 def test_parameter_vector_layout(spec: FuzzySpec) -> None:
     names = spec.parameter_names()
     x = spec.parameter_vector()
-    assert x.shape == (len(names),) == (2 * (3 * 7 + 2 * 9),)
+    assert x.shape == (len(names),) == (2 * (3 * 7 + 2 * 9) + 5,)  # centres, widths, 5 gains
     assert len(set(names)) == len(names)
     assert names[:2] == ("e_alpha_deg.NB.centre", "e_alpha_deg.NB.width")
-    assert names[-1] == "delta_e_deg.PXL.width"
+    assert names[-6] == "delta_e_deg.PXL.width"
+    assert names[-5:] == SCALING_NAMES
+    assert x[-5:].tolist() == [*spec.scaling.input_gain, *spec.scaling.output_gain]
     i = names.index("e_hdot_fps.PS.centre")
     assert x[i] == spec.input("e_hdot_fps").sets[4].centre
 

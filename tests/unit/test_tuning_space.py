@@ -96,13 +96,14 @@ def test_bounds_file_structure_errors(tmp_path: Path) -> None:
 
 
 @pytest.mark.unit
-def test_fuzzy_space_is_every_centre_and_width_and_the_box_keeps_specs_valid(
+def test_fuzzy_space_is_every_centre_width_and_gain_and_the_box_keeps_specs_valid(
     tmp_path: Path,
 ) -> None:
     space = parameter_space("fuzzy")
     spec = FuzzySpec.load(space.base_params)
     assert space.names == spec.parameter_names()
-    assert len(space.names) == 2 * sum(len(v.sets) for v in (*spec.inputs, *spec.outputs))
+    # every centre and width, then the five scaling gains (input normalisation, output gains)
+    assert len(space.names) == 2 * sum(len(v.sets) for v in (*spec.inputs, *spec.outputs)) + 5
     assert space.default_inside() and "default_bounds" in space.bounds_source
     rng = np.random.default_rng(3)
     corners = [space.lower, space.upper]
