@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: setup run test lint typecheck pytest test-slow bench rmnc-weights clean
+.PHONY: setup run test lint typecheck pytest test-slow bench rmnc-weights rmnc-bare-weights clean
 
 setup: $(STAMP)
 
@@ -46,11 +46,24 @@ rmnc-weights: setup
 	$(BIN)/coordland run --controller fuzzy --out $(T) --no-progress --name calm
 	$(BIN)/coordland run --controller fuzzy --out $(T) --no-progress --no-coordination --name calm_nocoord
 	$(BIN)/coordland mc --runs 3 --controller fuzzy --wind-max-kts 15 --turbulence 3 --seed 101 --workers 2 --out $(T)/turb_train
-	$(BIN)/coordland mc --runs 2 --controller fuzzy --wind-max-kts 15 --turbulence 3 --seed 201 --workers 2 --out $(T)/turb_test
+	$(BIN)/coordland mc --runs 1 --controller fuzzy --wind-max-kts 15 --turbulence 3 --seed 201 --out $(T)/turb_test
 	$(BIN)/coordland mc three_ship_in_trail --runs 1 --controller fuzzy --wind-max-kts 15 --turbulence 3 --seed 301 --out $(T)/in_trail_test
 	$(BIN)/coordland train --from $(T)/calm.mcap $(T)/calm_nocoord.mcap $(T)/turb_train/runs/*.mcap \
 		--holdout a2 --test $(T)/turb_test/runs/*.mcap $(T)/in_trail_test/runs/*.mcap \
 		--out controllers/data/rmnc_default.json
+
+# The network of the map alone (controllers/data/fuzzy_bare.json, no augmentation), calm air:
+# what `--controller rmnc --weights controllers/data/rmnc_bare.json --augmentation none` flies.
+B := runs/teacher_bare
+BARE := --controller fuzzy --params controllers/data/fuzzy_bare.json --augmentation none
+rmnc-bare-weights: setup
+	rm -rf $(B) controllers/data/rmnc_bare.json controllers/data/rmnc_bare.png
+	$(BIN)/coordland run $(BARE) --out $(B) --no-progress --name calm
+	$(BIN)/coordland run $(BARE) --out $(B) --no-progress --no-coordination --name calm_nocoord
+	$(BIN)/coordland run three_ship_in_trail $(BARE) --out $(B) --no-progress --name in_trail
+	$(BIN)/coordland train --from $(B)/calm.mcap $(B)/calm_nocoord.mcap --holdout a2 \
+		--test $(B)/in_trail.mcap --teacher-params controllers/data/fuzzy_bare.json \
+		--out controllers/data/rmnc_bare.json
 
 clean:
 	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache

@@ -188,7 +188,7 @@ def train(options: TrainOptions) -> TrainResult:
             result.net, [f for f, h in zip(flights, held, strict=True) if h], box, rng_out
         )
     for path in options.tests:
-        evaluation[f"test:{path.name}"] = _errors(
+        evaluation[f"test:{path}"] = _errors(
             result.net, [f for f in tests if f.path == path], box, rng_out
         )
     meta = dict(result.net.metadata)

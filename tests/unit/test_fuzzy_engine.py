@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from coordland.controllers.fuzzy.engine import MamdaniEngine, load_default_spec, output_grid
-from coordland.controllers.fuzzy.spec import FuzzySpec, Operators
+from coordland.controllers.fuzzy.spec import FuzzySpec, Operators, Scaling
 from coordland.errors import InputError
 
 pytestmark = pytest.mark.unit
@@ -19,7 +19,9 @@ SCALE = np.array([6.0, 6.0, 30.0])  # universe half-widths of e_alpha, e_gamma, 
 
 @pytest.fixture(scope="module")
 def spec() -> FuzzySpec:
-    return load_default_spec()
+    # the rule base and sets themselves, at unit input and output gains (the shipped map gains
+    # are checked in test_fuzzy_scaling.py)
+    return dataclasses.replace(load_default_spec(), scaling=Scaling())
 
 
 @pytest.fixture(scope="module")

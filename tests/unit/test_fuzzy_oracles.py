@@ -25,7 +25,13 @@ import skfuzzy as fuzz
 
 from coordland.controllers.fuzzy.engine import MamdaniEngine, load_default_spec, output_grid
 from coordland.controllers.fuzzy.export import evaluate_fuzzylite, to_fll, to_fuzzylite
-from coordland.controllers.fuzzy.spec import INPUT_NAMES, OUTPUT_NAMES, FuzzySpec, default_bounds
+from coordland.controllers.fuzzy.spec import (
+    INPUT_NAMES,
+    OUTPUT_NAMES,
+    FuzzySpec,
+    Scaling,
+    default_bounds,
+)
 
 SCALE = np.array([6.0, 6.0, 30.0])  # universe half-widths of e_alpha, e_gamma, e_hdot
 RANGE_DEG = 40.0  # output universe width, paper Table 2: [-20, 20] deg
@@ -36,7 +42,17 @@ SKF_INPUT_GRID = 6001
 
 @pytest.fixture(scope="module")
 def spec() -> FuzzySpec:
-    return load_default_spec()
+    # the rule base at unit input and output gains: pyfuzzylite and scikit-fuzzy engines know
+    # nothing of our scaling (evaluate_fuzzylite applies it; test_oracle_with_the_shipped_gains)
+    return dataclasses.replace(load_default_spec(), scaling=Scaling())
+
+
+def test_oracle_with_the_shipped_gains() -> None:
+    shipped = load_default_spec()
+    x = _inputs(5, 300)
+    ours = MamdaniEngine(shipped).evaluate(x)
+    theirs = evaluate_fuzzylite(to_fuzzylite(shipped), shipped, x)
+    np.testing.assert_allclose(ours, theirs, rtol=0, atol=FL_TOL_DEG)
 
 
 def _inputs(seed: int, n_random: int) -> np.ndarray:

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from coordland.controllers.fuzzy.engine import MamdaniEngine, load_default_spec
-from coordland.controllers.fuzzy.spec import INPUT_LABELS, FuzzySpec
+from coordland.controllers.fuzzy.spec import INPUT_LABELS, FuzzySpec, Scaling
 
 pytestmark = pytest.mark.unit
 
@@ -32,7 +32,9 @@ TABLE_1 = {
 
 @pytest.fixture(scope="module")
 def spec() -> FuzzySpec:
-    return load_default_spec()
+    # the rule base and sets themselves, at unit input and output gains (the shipped map gains
+    # are checked in test_fuzzy_scaling.py)
+    return dataclasses.replace(load_default_spec(), scaling=Scaling())
 
 
 @pytest.fixture(scope="module")

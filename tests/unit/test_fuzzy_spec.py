@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import dataclasses
 import json
 from pathlib import Path
 
@@ -17,6 +18,7 @@ from coordland.controllers.fuzzy.spec import (
     OUTPUT_NAMES,
     SCALING_NAMES,
     FuzzySpec,
+    Scaling,
     default_bounds,
 )
 from coordland.errors import InputError
@@ -26,7 +28,9 @@ pytestmark = pytest.mark.unit
 
 @pytest.fixture(scope="module")
 def spec() -> FuzzySpec:
-    return load_default_spec()
+    # the rule base and sets themselves, at unit input and output gains (the shipped map gains
+    # are checked in test_fuzzy_scaling.py)
+    return dataclasses.replace(load_default_spec(), scaling=Scaling())
 
 
 @pytest.fixture()
@@ -63,11 +67,12 @@ def test_default_file_loads_with_the_documented_shape(spec: FuzzySpec) -> None:
     assert spec.operators.resolution == 1000
 
 
-def test_save_reproduces_the_shipped_file_byte_for_byte(spec: FuzzySpec, tmp_path: Path) -> None:
+def test_save_reproduces_the_shipped_file_byte_for_byte(tmp_path: Path) -> None:
     out = tmp_path / "again.json"
-    spec.save(out)
+    shipped = load_default_spec()
+    shipped.save(out)
     assert out.read_bytes() == DEFAULT_SPEC_PATH.read_bytes()
-    assert FuzzySpec.load(out) == spec
+    assert FuzzySpec.load(out) == shipped
 
 
 def test_to_dict_round_trip_is_exact(spec: FuzzySpec) -> None:

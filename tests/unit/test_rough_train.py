@@ -225,9 +225,13 @@ def test_warm_start_continues_from_theta0() -> None:
 
 @pytest.mark.unit
 def test_fits_the_fuzzy_teacher() -> None:
-    from coordland.controllers.fuzzy.engine import MamdaniEngine, load_default_spec
+    import dataclasses
 
-    eng = MamdaniEngine(load_default_spec())
+    from coordland.controllers.fuzzy.engine import MamdaniEngine, load_default_spec
+    from coordland.controllers.fuzzy.spec import Scaling
+
+    # the rule-base surface itself (unit gains) on its universes
+    eng = MamdaniEngine(dataclasses.replace(load_default_spec(), scaling=Scaling()))
     x = np.random.default_rng(8).uniform(-1.0, 1.0, (1500, 3)) * IN_SCALE
     y = eng.evaluate(x)
     res = train_lm(x, y, RoughNetConfig(n_hidden=12), epochs=80, seed=2, input_scale=IN_SCALE)
