@@ -30,6 +30,7 @@ from coordland.errors import InputError
 from coordland.log.writer import RowEncoder, RunLogWriter, RunwayDrawing
 from coordland.model import VehicleModel
 from coordland.paths import jsbsim_root
+from coordland.progress import Progress
 from coordland.runinfo import run_metadata
 from coordland.scenario import Scenario
 
@@ -43,7 +44,8 @@ FIX_PERIOD_S = 0.2  # /V/fix at 5 Hz: enough for the Map panel
 TF_PERIOD_S = 0.05  # /tf at 20 Hz: smooth 3D panel
 
 STATUS_FLYING = "flying"
-END_REASONS = ("landed", "crash", "divergence", "envelope exit", "time limit")
+#: "off runway": on its wheels and slowed, but the touchdown or the roll-out left the paved lane
+END_REASONS = ("landed", "crash", "off runway", "divergence", "envelope exit", "time limit")
 
 
 @dataclass(frozen=True, slots=True)
@@ -67,12 +69,14 @@ class Flight:
     status: str = STATUS_FLYING
     reason: str = ""
     touchdown_t_s: float | None = None
+    off_runway: str = ""  # why the touchdown point was off the runway ("" on it)
     ground_since_s: float | None = None
     raw: list[float] = field(default_factory=list)  # the state read at the last controller step
     allocator: PitchAllocator | None = None
     command: tuple = ()  # the /V/command values of the last controller step
     coordination_encoder: RowEncoder | None = None
     guidance: Guidance | None = None  # the coordination layer's last references (held)
+    thrust_commanded: bool = False  # the controller, not the autothrottle, sets the throttles
 
 
 @dataclass(frozen=True, slots=True)
@@ -146,26 +150,16 @@ def state_values(
     )  # fmt: skip
 
 
-class Progress:
-    """A one-line progress bar on stderr, updated at most 50 times a run."""
+#: Simulated seconds between two progress updates (the bar redraws at most 4 times a second).
+PROGRESS_PERIOD_S = 0.5
 
-    def __init__(self, total_s: float, enabled: bool):
-        self.total_s = total_s
-        self.enabled = enabled
-        self.shown = -1
 
-    def update(self, t_s: float, landed: int, n: int) -> None:
-        if not self.enabled:
-            return
-        k = int(50 * min(1.0, t_s / self.total_s))
-        if k != self.shown:
-            self.shown = k
-            sys.stderr.write(f"\r[{'#' * k}{'.' * (50 - k)}] t={t_s:6.1f} s  landed {landed}/{n}")
-            sys.stderr.flush()
-
-    def close(self) -> None:
-        if self.enabled:
-            sys.stderr.write("\n")
+def _progress_status(flights: list[Flight], end: str | None = None) -> str:
+    n = len(flights)
+    down = sum(f.touchdown_t_s is not None for f in flights)
+    landed = sum(f.status == "landed" for f in flights)
+    text = f"touchdown {down}/{n} · landed {landed}/{n}"
+    return f"{text} · end: {end}" if end else text
 
 
 @contextlib.contextmanager
@@ -241,14 +235,20 @@ def _run_scenario(
         )
         for f in flights:
             f.vehicle.set(P.HDOT_SOURCE, 1.0)
-    progress = Progress(duration, options.progress)
-    with RunLogWriter(
-        options.out_path,
-        vehicles=[f.vehicle.name for f in flights],
-        metadata=metadata,
-        epoch_ns=scenario.epoch_ns,
-        attachments={scenario.path.name: scenario.text.encode()},
-    ) as log:
+    progress = Progress(
+        total=duration, description=f"run {controller_name}", unit="s", enabled=options.progress
+    )
+    next_progress_s = 0.0
+    with (
+        progress,
+        RunLogWriter(
+            options.out_path,
+            vehicles=[f.vehicle.name for f in flights],
+            metadata=metadata,
+            epoch_ns=scenario.epoch_ns,
+            attachments={scenario.path.name: scenario.text.encode()},
+        ) as log,
+    ):
         log.scene(0.0, [_drawing(lane, ref_lat, ref_lon) for lane in lanes.values()])
         for f in flights:
             log.event(
@@ -285,15 +285,17 @@ def _run_scenario(
                 log.pose(
                     t_s, [_pose(f, ref_lat, ref_lon, scenario.runway.elevation_ft) for f in flights]
                 )
-            if progress.enabled:
-                progress.update(t_s, sum(f.status == "landed" for f in flights), len(flights))
+            if t_s >= next_progress_s:
+                next_progress_s = t_s + PROGRESS_PERIOD_S
+                progress.update(completed=t_s, status=_progress_status(flights))
         for f in flights:
             if f.status == STATUS_FLYING:
                 _finish(f, "time limit", f"not landed after {duration:g} s", log, t_s)
         statuses = {f.vehicle.name: f.status for f in flights}
         end = _run_reason(flights)
         log.event(t_s, "INFO" if end == "landed" else "WARNING", f"end: {end}")
-    progress.close()
+        # the run is over (all landed before the time limit, or the limit reached): 100 %
+        progress.update(completed=duration, status=_progress_status(flights, end))
     return RunResult(
         options.out_path, end, statuses, {f.vehicle.name: f.reason for f in flights}, sim_time_s=t_s
     )
@@ -413,6 +415,9 @@ def _apply(f: Flight, cmd: PitchCommand, raw: list[float], t_s: float, dt_s: flo
     """Send a controller's request through the allocator to the actuators (baseline: to JSBSim's
     own autoland), and keep the /V/command record of what was asked and what was given."""
     veh = f.vehicle
+    if cmd.thrust_lbs is not None or f.thrust_commanded:  # u = [F, M]: the engines (Eq. 16)
+        veh.command_thrust(cmd.thrust_lbs)
+        f.thrust_commanded = cmd.thrust_lbs is not None
     if cmd.elevator_deg is None or cmd.tvc_deg is None:
         veh.command_pitch(None, None)
         e, t = raw[V.I_ELEV], raw[V.I_TVC]
@@ -490,7 +495,11 @@ def _check_state(
         if f.ground_since_s is None:
             f.ground_since_s = t_s
         if t_s - f.ground_since_s >= ON_GROUND_S and raw[V.I_VG] * V.FPS_TO_KTS < SLOWED_KTS:
-            _finish(f, "landed", f"on the runway below {SLOWED_KTS:g} kt", log, t_s)
+            off = f.off_runway or geo.off_runway(f.vehicle.lane, raw[V.I_X], raw[V.I_Y])
+            if off:  # never "landed: on the runway" for a touchdown in the grass
+                _finish(f, "off runway", f"stopped below {SLOWED_KTS:g} kt, {off}", log, t_s)
+            else:
+                _finish(f, "landed", f"on the runway below {SLOWED_KTS:g} kt", log, t_s)
             return
     _check_envelope(f, raw, env, log, t_s)
 
@@ -506,6 +515,10 @@ def _touchdown(f: Flight, env: dict[str, float], log: RunLogWriter, t_s: float) 
     )
     log.event(t_s, "INFO", f"touchdown: sink {sink:.2f} ft/s, {raw[V.I_X]:.0f} m past threshold, "
               f"{raw[V.I_Y]:+.1f} m from centreline", veh.name)  # fmt: skip
+    off = geo.off_runway(veh.lane, raw[V.I_X], raw[V.I_Y])
+    if off:
+        f.off_runway = f"touched down {off}"
+        log.event(t_s, "WARNING", f"touchdown off the runway: {off}", veh.name)
     if sink > env["max_sink_rate_fps"]:
         _finish(f, "crash", f"excessive sink rate {sink:.1f} ft/s at touchdown", log, t_s)
 

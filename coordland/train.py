@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from coordland.atomic import atomic_paths
 from coordland.controllers.rmnc.network import RoughNet, RoughNetConfig, save_weights
 from coordland.controllers.rmnc.train import TrainResult, plot_training, train_lm
 from coordland.errors import InputError
@@ -196,6 +197,7 @@ def train(options: TrainOptions) -> TrainResult:
     net = RoughNet(
         result.net.config, result.net.params, result.net.input_scale, result.net.output_scale, meta
     )
-    save_weights(net, out)
-    plot_training(result, png)
+    with atomic_paths([out, png]) as (out_tmp, png_tmp):  # both or neither, never half-written
+        save_weights(net, out_tmp)
+        plot_training(result, png_tmp)
     return result

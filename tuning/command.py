@@ -17,7 +17,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from coordland.argtypes import positive_float, positive_int
+from coordland.argtypes import duration_s, positive_float, positive_int
 from coordland.errors import InputError
 from coordland.tuning.config import PAPER_N_GEN, PAPER_POP_SIZE, TUNABLE_CONTROLLERS, TuneConfig
 from coordland.tuning.driver import GenerationStats, TuneResult, tune
@@ -51,8 +51,20 @@ def tune_main(
     from coordland.paths import jsbsim_root
     from coordland.scenario import resolve_scenario_path
 
+    if scheduler is not None:  # before anything in out_dir is written
+        from coordland.scheduler import check_scheduler
+
+        scheduler = check_scheduler(scheduler)
+    from coordland.paramfiles import check_controller_file, check_tune_bounds
+
+    check_controller_file(controller, "params", params)  # another controller's file?
+    check_tune_bounds(bounds, controller)
     root = jsbsim_root()
     scenario_path = resolve_scenario_path(scenario, root / "scripts")
+    from coordland.preflight import check_jsbsim_files
+    from coordland.scenario import load_scenario
+
+    check_jsbsim_files(load_scenario(scenario_path, root / "scripts"), root)
     config = TuneConfig(
         controller=controller, scenario=scenario_path, seed=seed, sim_seed=sim_seed,
         pop_size=pop_size, n_gen=n_gen, bounds=bounds, base_params=params,
@@ -103,7 +115,7 @@ def add_tune_arguments(parser: argparse.ArgumentParser) -> None:
         "--params", type=Path, default=None, metavar="FILE", help="base parameter file"
     )
     parser.add_argument(
-        "--duration", type=positive_float, default=None, metavar="S", help="flight time limit (s)"
+        "--duration", type=duration_s, default=None, metavar="S", help="flight time limit (s)"
     )
     parser.add_argument(
         "--eval-timeout",
@@ -116,7 +128,10 @@ def add_tune_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--scheduler", default=None, metavar="ADDR", help="Dask scheduler, tcp://host:8786"
     )
-    parser.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    parser.add_argument(
+        "--no-progress", "--quiet", dest="quiet", action="store_true",
+        help="no progress bar or progress lines on stderr (default: shown)",
+    )  # fmt: skip
 
 
 def tune_from_args(args: argparse.Namespace) -> int:
