@@ -52,7 +52,7 @@ def test_rmnc_flies_the_network_and_differs_from_the_teacher(
     np.testing.assert_array_equal(logged, flown)  # bit for bit: the network's outputs
     teacher = MamdaniEngine(load_default_spec()).evaluate(x)
     diff = np.sqrt(np.mean((logged - teacher) ** 2, axis=0))
-    # measured on this flight (docs/rmnc.md): about 1e-3..1e-2 deg RMS per output; non-zero,
+    # measured over a whole calm flight (docs/rmnc.md): 0.005..0.016 deg RMS per output; non-zero,
     # and small against the ±20 deg range
     assert np.all(diff > 1e-5), diff
     assert np.all(diff < 0.5), diff
