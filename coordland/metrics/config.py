@@ -131,6 +131,16 @@ class SteadyDescentWindow:
         5 s: project choice, a few seconds of steady flight at the controller rate.
     fallback_start_s
         30 s after the first sample when there is no capture: Table 2's TR.
+    from_capture
+        False (default, the binding reading of Eq. 22, docs/metrics.md): the window starts at
+        the first sample, i.e. it is the whole airborne mission up to the flare and every
+        manoeuvre the coordination layer asks for is in it; the capture time above is still
+        computed and reported. True: the earlier reading, from the capture (or the fallback).
+    alpha_trim_span_s
+        Width of the centred moving mean of α that estimates the trim angle of attack of the
+        current flight phase, for θ's equilibrium γ_d + α_trim: 20 s, project choice (longer
+        than the short period and the coordination manoeuvres' transients, shorter than a
+        phase). The logged α_d is the level-flight trim of the start, not the descent's.
     final_span_s
         The last 5 s of the step-response span (start to window end) give the final value
         used for the steady-state error (averaging out chattering). Project choice.
@@ -142,6 +152,8 @@ class SteadyDescentWindow:
     capture_hold_s: float = 5.0
     fallback_start_s: float = 30.0
     final_span_s: float = 5.0
+    from_capture: bool = False
+    alpha_trim_span_s: float = 20.0
 
     def __post_init__(self) -> None:
         _require_positive(
@@ -152,6 +164,7 @@ class SteadyDescentWindow:
                 "capture_hdot_tol_fps",
                 "fallback_start_s",
                 "final_span_s",
+                "alpha_trim_span_s",
             ),
         )
         if not (math.isfinite(self.capture_hold_s) and self.capture_hold_s >= 0):
@@ -185,8 +198,11 @@ class MetricsConfig:
     undefined_g: float = 1.0e6
     """Constraint value reported where a metric is undefined (no window, no samples): a
     violation, finite so that pymoo's constraint-violation sums stay finite."""
-    step_reference: str = "tracking"
-    """What the step-response metrics measure (docs/metrics.md): "tracking" (default: the
+    step_reference: str = "manoeuvre"
+    """What the step-response metrics measure (docs/metrics.md): "manoeuvre" (default: each
+    variable's response to the coordination manoeuvre its reference makes, from the first
+    sample to the window end: overshoot beyond the reference's own peak, rise-time lag behind
+    the reference, final error, all relative to the manoeuvre's size), "tracking" (the
     tracking error x - x_ref of every variable with a logged reference, gamma, hdot, h, alpha,
     and of theta against theta_d = gamma_d + alpha_d; the coordination layer shapes the
     references, and "final" would measure the reference's own manoeuvre, not the controller)
@@ -202,4 +218,4 @@ class MetricsConfig:
             )
 
 
-STEP_REFERENCES: tuple[str, ...] = ("final", "tracking")
+STEP_REFERENCES: tuple[str, ...] = ("final", "tracking", "manoeuvre")

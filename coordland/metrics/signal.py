@@ -174,3 +174,54 @@ def max_value(values: npt.ArrayLike) -> float:
     if arr.size == 0 or not np.all(np.isfinite(arr)):
         return NAN
     return float(np.max(arr))
+
+
+def manoeuvre_metrics(
+    t: npt.ArrayLike,
+    y: npt.ArrayLike,
+    y_ref: npt.ArrayLike,
+    *,
+    final_span_s: float,
+    min_step: float,
+) -> StepMetrics:
+    """Response of ``y`` to the manoeuvre its reference ``y_ref`` makes over the record.
+
+    The manoeuvre's size is ``step = ȳ_ref,final - y[0]`` (ȳ_ref,final: the mean of ``y_ref``
+    over the last ``final_span_s``); ``r = (y - y[0]) / step`` and ``r_ref`` likewise.
+
+    - ``overshoot_pct = 100 * max(0, max r - max(1, max r_ref))``: how far the response goes
+      beyond the reference's own peak (a reference that itself overshoots its final value,
+      as the coordination layer's altitude-rate command does, is not the controller's
+      overshoot);
+    - ``rise_time_s = max(0, t90(r) - t90(r_ref))``: how long after the reference the response
+      reaches 90 % of the manoeuvre (its lag); NaN if ``r`` never reaches 0.9;
+    - ``sse = |mean(y - y_ref)| / |step|`` over the last ``final_span_s``.
+
+    All NaN when ``|step| <= min_step`` (no manoeuvre), with non-finite samples, or no samples.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.linspace(0.0, 60.0, 6001)
+    >>> ref = np.where(t < 10.0, 0.0, 1.0)
+    >>> y = np.where(t < 10.0, 0.0, 1.0 - np.exp(-(t - 10.0) / 2.0))
+    >>> m = manoeuvre_metrics(t, y, ref, final_span_s=5.0, min_step=0.1)
+    >>> round(m.rise_time_s, 2)  # 2 ln 10 behind the reference's step
+    4.61
+    """
+    t_arr, y_arr = as_series(t, y, "manoeuvre_metrics")
+    _, ref_arr = as_series(t, y_ref, "manoeuvre_metrics reference")
+    if t_arr.size == 0 or not (np.all(np.isfinite(y_arr)) and np.all(np.isfinite(ref_arr))):
+        return StepMetrics(NAN, NAN, NAN, NAN)
+    tail = t_arr >= t_arr[-1] - final_span_s
+    y0 = float(y_arr[0])
+    step = float(np.mean(ref_arr[tail])) - y0
+    if abs(step) <= min_step:
+        return StepMetrics(NAN, NAN, NAN, step)
+    r = (y_arr - y0) / step
+    r_ref = (ref_arr - y0) / step
+    overshoot_pct = 100.0 * max(0.0, float(np.max(r)) - max(1.0, float(np.max(r_ref))))
+    lag = _first_crossing_s(t_arr, r, 0.9) - _first_crossing_s(t_arr, r_ref, 0.9)
+    rise_time_s = max(0.0, lag) if math.isfinite(lag) else NAN
+    sse = abs(float(np.mean(y_arr[tail] - ref_arr[tail]))) / abs(step)
+    return StepMetrics(overshoot_pct, rise_time_s, sse, step)

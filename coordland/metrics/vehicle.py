@@ -20,6 +20,7 @@ from coordland.metrics.signal import (
     FloatArray,
     StepMetrics,
     integrate_until,
+    manoeuvre_metrics,
     max_abs,
     max_value,
     step_metrics,
@@ -101,12 +102,13 @@ class VariableSpec:
 
 
 TABLE2_VARIABLES: tuple[VariableSpec, ...] = (
-    VariableSpec("theta", "theta_deg", "deg", "window_mean", False, "gamma_d_deg+alpha_d_deg"),
+    VariableSpec("theta", "theta_deg", "deg", "gamma_d_deg+alpha_trim_deg", False,
+                 "gamma_d_deg+alpha_d_deg"),
     VariableSpec("gamma", "gamma_deg", "deg", "gamma_d_deg", False),
     VariableSpec("nz", "nz_g", "g", "const:1.0", False),
     VariableSpec("q", "q_dps", "dps", "const:0.0", False),
     VariableSpec("hdot", "hdot_fps", "fps", "hdot_cmd_fps", False),
-    VariableSpec("h", "h_agl_ft", "ft", "h_ref_ft", True),
+    VariableSpec("h", "h_agl_ft", "ft", "h_d_ft", True),
     VariableSpec("alpha", "alpha_deg", "deg", "alpha_d_deg", False),
 )
 
@@ -290,7 +292,39 @@ def descent_window(
                 ok &= np.nan_to_num(off, nan=np.inf) <= tol
     capture_s = _capture_time_s(t_s, ok, cfg.capture_hold_s)
     start_s = capture_s if math.isfinite(capture_s) else float(t_s[0]) + cfg.fallback_start_s
+    if not cfg.from_capture:  # Eq. 22 over the whole airborne mission up to the flare
+        start_s = float(t_s[0])
     return DescentWindow(capture_s, flare_s, start_s, end_s, inclusive)
+
+
+def alpha_trim_deg(frame: pd.DataFrame, span_s: float, before_end: np.ndarray) -> FloatArray:
+    """The trim angle of attack of the current flight phase, estimated from the log: the
+    centred moving mean of ``alpha_deg`` over ``span_s`` (fewer samples at the ends), over the
+    samples before the window end only (the flare's α is not the approach's trim); NaN after."""
+    t_s = _col(frame, "t_s")
+    out = np.full(t_s.shape, NAN)
+    idx = np.flatnonzero(before_end)
+    if idx.size == 0:
+        return out
+    alpha = pd.Series(_col(frame, "alpha_deg")[idx])
+    dt = float(np.median(np.diff(t_s[idx]))) if idx.size > 1 else 1.0
+    n = max(1, int(round(span_s / dt))) if dt > 0 else 1
+    out[idx] = alpha.rolling(n, center=True, min_periods=1).mean().to_numpy(dtype=float)
+    return out
+
+
+def commanded_altitude_ft(frame: pd.DataFrame) -> FloatArray:
+    """h_d: the altitude the guidance and coordination rate commands define,
+    ``h - ∫(ḣ - ḣ_cmd) dt`` (trapezoidal from the first sample), i.e. ``h(t0) + ∫ḣ_cmd dt`` for
+    a log whose ḣ is the rate of its h; ``h - h_d`` is the altitude the rate-tracking errors
+    add up to. NaN from the first non-finite sample on. See docs/metrics.md for why not the
+    coordination layer's altitude target ``h_ref_ft``."""
+    t_s = _col(frame, "t_s")
+    if t_s.size == 0:
+        return np.zeros(0)
+    err = _col(frame, "hdot_fps") - _col(frame, "hdot_cmd_fps")
+    steps = np.concatenate(([0.0], 0.5 * (err[1:] + err[:-1]) * np.diff(t_s)))
+    return _col(frame, "h_agl_ft") - np.cumsum(steps)
 
 
 def _reference(frame: pd.DataFrame, spec: VariableSpec, win_mask: np.ndarray) -> FloatArray:
@@ -315,6 +349,7 @@ def variable_metrics(
     band: float,
     final_span_s: float,
     tracking: bool = False,
+    manoeuvre: bool = False,
 ) -> VariableMetrics:
     """Deviation in the window and step response over [run start, window end] of one variable.
 
@@ -327,6 +362,8 @@ def variable_metrics(
     error_form = spec.error_form or (
         tracking and (spec.logged_reference or bool(spec.tracking_reference))
     )
+    if manoeuvre:
+        tracking = False
     t_s = _col(frame, "t_s")
     x = _col(frame, spec.column)
     win = window.mask(t_s)
@@ -343,6 +380,11 @@ def variable_metrics(
     ref_win = ref_win[np.isfinite(ref_win)]
     if not np.any(span) or ref_win.size == 0:
         step = StepMetrics(NAN, NAN, NAN, NAN)
+    elif manoeuvre:
+        error_form = False
+        step = manoeuvre_metrics(
+            t_s[span], x[span], ref[span], final_span_s=final_span_s, min_step=band
+        )
     elif error_form:
         err = x[span] - step_ref[span]
         step = step_metrics(
@@ -409,6 +451,10 @@ def vehicle_metrics(
     td = touchdown_metrics(frame, record, cfg.criteria, where)
     window = descent_window(frame, td.t_s, cfg.window)
     t_s = _col(frame, "t_s")
+    frame = frame.assign(
+        alpha_trim_deg=alpha_trim_deg(frame, cfg.window.alpha_trim_span_s, window.span_mask(t_s)),
+        h_d_ft=commanded_altitude_ft(frame),
+    )
     airborne = t_s < td.t_s if td.touched_down else np.ones(t_s.shape, dtype=bool)
     t_end_s = td.t_s if td.touched_down else (float(t_s[-1]) if t_s.size else NAN)
     nz = _col(frame, "nz_g")
@@ -439,6 +485,7 @@ def vehicle_metrics(
                 _band(cfg, spec.name),
                 cfg.window.final_span_s,
                 tracking=cfg.step_reference == "tracking",
+                manoeuvre=cfg.step_reference == "manoeuvre",
             )
             for spec in TABLE2_VARIABLES
         ),

@@ -42,27 +42,28 @@ def test_on_reference_run_satisfies_everything() -> None:
 
 @pytest.mark.unit
 def test_violations_are_positive_and_normalised() -> None:
-    """theta 0.75 deg from its mean (limit 0.5: G = 0.5), elevator at 25 deg (G = 0.25),
-    h 1 m off its reference (limit 0.5 m: G = 1), hdot 0.25 m/s off (G = -0.5)."""
+    """theta 0.75 deg from its trim gamma_d + alpha (limit 0.5: G = 0.5), elevator at 25 deg
+    (G = 0.25), hdot 0.25 m/s off for 4 s, which puts h 1 m off h_d (limit 0.5 m: G = 1) and
+    hdot 0.25 m/s off (limit 0.5 m/s: G = -0.5)."""
     t = times(100.0)
     theta = 1.0 + 0.75 * np.where(np.arange(t.size) % 2 == 0, 1.0, -1.0)
     run = _glide(
         theta_deg=theta,
         elevator_deg=np.where(t > 50.0, 25.0, 0.0),
-        h_agl_ft=1000.0 + 1.0 * FT_PER_M,
-        hdot_fps=-10.0 + 0.25 * FT_PER_M,
+        hdot_fps=-10.0 + np.where(t < 4.0, 0.25 * FT_PER_M, 0.0),
     )
     g = compute_metrics(run).constraint_values()
     assert g["X_theta"] == pytest.approx(0.5)
     assert g["delta_E"] == pytest.approx(0.25)
-    assert g["X_h"] == pytest.approx(1.0)
+    assert g["X_h"] == pytest.approx(1.0, abs=0.01)  # trapezoid: half a sample at the edge
     assert g["X_hdot"] == pytest.approx(-0.5)
     assert g["X_gamma"] == pytest.approx(-1.0)
 
 
 @pytest.mark.unit
 def test_step_constraints_of_a_slow_overshooting_response() -> None:
-    """gamma 0 -> -3 deg, a slow first-order rise (tau 30 s: TR = 30 ln 9 = 66 s) plus a
+    """gamma 0 -> -3 deg, a slow first-order rise behind a reference that steps at t = 0
+    (tau 30 s: 90 % of the manoeuvre 30 ln 10 = 69 s after the reference) plus a
     0.6 deg dip at 170 s, where 3 exp(-17/3) deg of the rise is still missing: overshoot
     100 (0.6 - 3 exp(-17/3)) / 3 = 19.65 %. PO and TR violated, SSE satisfied."""
     t = times(200.0)
@@ -73,7 +74,7 @@ def test_step_constraints_of_a_slow_overshooting_response() -> None:
     g = m.constraint_values()
     assert step.overshoot_pct == pytest.approx(100 * (0.6 - 3 * math.exp(-17 / 3)) / 3, abs=0.01)
     assert g["PO_gamma"] == pytest.approx(step.overshoot_pct / 10.0 - 1.0)
-    assert step.rise_time_s == pytest.approx(tau_s * math.log(9.0), abs=0.01)
+    assert step.rise_time_s == pytest.approx(tau_s * math.log(10.0), abs=0.01)
     assert g["TR_gamma"] == pytest.approx(step.rise_time_s / 30.0 - 1.0) and g["TR_gamma"] > 0
     assert g["SSE_gamma"] < 0
 

@@ -10,6 +10,13 @@ from test_metrics_synth import events_frame, make_run, state_frame, times, touch
 
 from coordland.errors import InputError
 from coordland.metrics import MetricsConfig, TouchdownCriteria, compute_metrics
+from coordland.metrics.config import SteadyDescentWindow
+
+#: The earlier reading of Eq. 22 (window from glide capture, tracking-error step metrics), kept
+#: as options; the tests of the capture logic and of the tracking form use it.
+FROM_CAPTURE = MetricsConfig(
+    window=SteadyDescentWindow(from_capture=True), step_reference="tracking"
+)
 
 
 @pytest.mark.unit
@@ -119,7 +126,7 @@ def test_window_from_capture_to_flare() -> None:
     h_ref = 1500.0 - 15.0 * t
     h = h_ref + np.where(t < 12.0, 100.0, 0.0)
     frame = state_frame(t, h_agl_ft=h, h_ref_ft=h_ref, flare=t >= 70.0)
-    win = compute_metrics(make_run({"A": frame})).vehicles["A"].window
+    win = compute_metrics(make_run({"A": frame}), FROM_CAPTURE).vehicles["A"].window
     assert win.capture_s == pytest.approx(12.0)
     assert (win.start_s, win.flare_s, win.end_s) == (pytest.approx(12.0), 70.0, 70.0)
 
@@ -129,7 +136,7 @@ def test_window_starts_at_a_late_capture() -> None:
     """Captured at 50 s (after the 30 s fallback): the window starts at the capture."""
     t = times(90.0)
     frame = state_frame(t, h_agl_ft=np.where(t < 50.0, 1100.0, 1000.0), h_ref_ft=1000.0)
-    vm = compute_metrics(make_run({"A": frame})).vehicles["A"]
+    vm = compute_metrics(make_run({"A": frame}), FROM_CAPTURE).vehicles["A"]
     assert vm.window.capture_s == vm.window.start_s == pytest.approx(50.0)
     assert vm.variable("h").deviation == 0.0  # the 100 ft before capture is outside
 
@@ -138,12 +145,12 @@ def test_window_starts_at_a_late_capture() -> None:
 def test_window_starts_30_s_in_without_capture() -> None:
     t = times(90.0)
     frame = state_frame(t, h_agl_ft=900.0, h_ref_ft=1000.0)
-    win = compute_metrics(make_run({"A": frame})).vehicles["A"].window
+    win = compute_metrics(make_run({"A": frame}), FROM_CAPTURE).vehicles["A"].window
     assert math.isnan(win.capture_s) and win.start_s == 30.0
     # a capture that does not hold for 5 s is not a capture
     h = np.where((t > 40.0) & (t < 43.0), 1000.0, 900.0)
     frame = state_frame(t, h_agl_ft=h, h_ref_ft=1000.0)
-    win = compute_metrics(make_run({"A": frame})).vehicles["A"].window
+    win = compute_metrics(make_run({"A": frame}), FROM_CAPTURE).vehicles["A"].window
     assert math.isnan(win.capture_s)
 
 
@@ -151,7 +158,7 @@ def test_window_starts_30_s_in_without_capture() -> None:
 def test_deviations_use_the_logged_references() -> None:
     """Window [30 s, 60 s) (no capture, flare at 60 s). In it: gamma 0.3 deg above gamma_d,
     hdot 2 fps off hdot_cmd, alpha 1 deg off alpha_d, q peaks at -0.4 deg/s, n_z at 1.2,
-    theta alternates 1 +/- 0.25 deg around its mean; outside the window large errors that
+    theta alternates 2 +/- 0.25 deg around gamma_d + alpha (its trim); outside the window large errors that
     must not count."""
     t = times(80.0)
     inside = (t >= 30.0) & (t < 60.0)
@@ -164,14 +171,14 @@ def test_deviations_use_the_logged_references() -> None:
         gamma_d_deg=-3.0,
         hdot_fps=-12.0 + big,
         hdot_cmd_fps=-10.0,
-        alpha_deg=5.0 + big,
+        alpha_deg=5.0,  # (not "+ big": its 20 s mean is theta's trim; see the theta test below)
         alpha_d_deg=4.0,
         q_dps=np.where(np.isclose(t, 45.0), -0.4, 0.1) + big,
         nz_g=np.where(np.isclose(t, 50.0), 1.2, 1.0) + big,
-        theta_deg=1.0 + 0.25 * np.where(np.arange(t.size) % 2 == 0, 1.0, -1.0) + big,
+        theta_deg=2.0 + 0.25 * np.where(np.arange(t.size) % 2 == 0, 1.0, -1.0) + big,
         flare=t >= 60.0,
     )
-    vm = compute_metrics(make_run({"A": frame})).vehicles["A"]
+    vm = compute_metrics(make_run({"A": frame}), FROM_CAPTURE).vehicles["A"]
     got = {v.name: v.deviation for v in vm.variables}
     assert got["gamma"] == pytest.approx(0.3)
     assert got["hdot"] == pytest.approx(2.0)
@@ -179,7 +186,8 @@ def test_deviations_use_the_logged_references() -> None:
     assert got["q"] == pytest.approx(0.4)
     assert got["nz"] == pytest.approx(0.2)
     assert got["theta"] == pytest.approx(0.25)
-    assert got["h"] == pytest.approx(100.0)
+    # h: the accumulated hdot error, not h - h_ref_ft (test_h_d_is_the_altitude_...)
+    assert got["h"] > 100.0
 
 
 @pytest.mark.unit
@@ -194,31 +202,17 @@ def test_missing_reference_gives_nan_not_an_error() -> None:
 
 @pytest.mark.unit
 def test_step_response_of_gamma_from_level_flight() -> None:
-    """gamma from 0 deg to gamma_d = -3 deg as a first-order lag with tau = 4 s: rise time
-    4 ln 9; theta keeps 1 deg (a step smaller than its band: undefined, not a failure)."""
+    """gamma from 0 deg to gamma_d = -3 deg (a step of the reference at t = 0) as a first-order
+    lag with tau = 4 s: 90 % of the manoeuvre 4 ln 10 s after the reference; theta keeps 1 deg
+    (a step smaller than its band: undefined, not a failure)."""
     tau_s = 4.0
     t = times(100.0)
     frame = state_frame(t, gamma_deg=-3.0 * (1.0 - np.exp(-t / tau_s)), flare=t >= 90.0)
     gamma = compute_metrics(make_run({"A": frame})).vehicles["A"].variable("gamma")
     assert gamma.step.step == pytest.approx(-3.0)
-    assert gamma.step.rise_time_s == pytest.approx(tau_s * math.log(9.0), abs=0.01)
+    assert gamma.step.rise_time_s == pytest.approx(tau_s * math.log(10.0), abs=0.01)
     assert gamma.step.overshoot_pct == 0.0
     assert gamma.step.sse == pytest.approx(0.0, abs=1e-6)
-
-
-@pytest.mark.unit
-def test_step_response_of_h_uses_the_tracking_error() -> None:
-    """h_ref descends along the glide path; h starts 200 ft above it and the error decays
-    with tau = 5 s; a 20 ft dip below the path at 60 s (when the offset has decayed to
-    1e-3 ft) is a 10 % overshoot of the 200 ft step."""
-    t = times(120.0)
-    h_ref = 1500.0 - 10.0 * t
-    err = 200.0 * np.exp(-t / 5.0) - 20.0 * np.exp(-((t - 60.0) ** 2) / 20.0)
-    frame = state_frame(t, h_agl_ft=h_ref + err, h_ref_ft=h_ref, flare=t >= 110.0)
-    h = compute_metrics(make_run({"A": frame})).vehicles["A"].variable("h")
-    assert h.step.step == pytest.approx(-200.0)
-    assert h.step.overshoot_pct == pytest.approx(10.0, abs=2e-3)
-    assert h.step.rise_time_s == pytest.approx(5.0 * math.log(9.0), abs=0.01)
 
 
 @pytest.mark.unit
@@ -288,7 +282,7 @@ def test_tracking_mode_measures_the_error_not_the_reference_shape() -> None:
     final = (
         compute_metrics(run, MetricsConfig(step_reference="final")).vehicles["A"].variable("gamma")
     )
-    tracking = compute_metrics(run).vehicles["A"]  # "tracking" is the default
+    tracking = compute_metrics(run, MetricsConfig(step_reference="tracking")).vehicles["A"]
     err = tracking.variable("gamma")
     assert (final.step_form, err.step_form) == ("value", "error")
     assert err.step.step == pytest.approx(-1.0)
@@ -316,3 +310,88 @@ def test_capture_waits_for_the_glide_commands() -> None:
     assert compute_metrics(make_run({"A": frame})).vehicles["A"].window.capture_s == 25.0
     frame = state_frame(t, gamma_d_deg=gamma_d, hdot_cmd_fps=np.nan, flare=t >= 80.0)
     assert compute_metrics(make_run({"A": frame})).vehicles["A"].window.capture_s == 20.0
+
+
+# --- Eq. 22 read so that it binds (issue 8): the whole mission up to the flare -----------------
+
+
+@pytest.mark.unit
+def test_deviation_window_is_the_whole_airborne_mission_up_to_the_flare() -> None:
+    """Regression: the deviations were measured only after glide capture, and capture was
+    defined by the altitude band itself, so X_h was about 0 by construction and a transient
+    before the capture never counted (all four controllers met all 30 constraints). Now a 1 deg
+    flight-path error at 10 s, long before any capture, is the deviation; the flare is not."""
+    t = times(90.0)
+    gamma = np.where((t > 9.0) & (t < 11.0), -2.0, -3.0)
+    gamma = np.where(t >= 80.0, 5.0, gamma)  # the flare: judged by the touchdown criteria
+    h_ref = np.where(t < 12.0, 1100.0, 1000.0)  # off the altitude target: captured at 12 s
+    frame = state_frame(t, gamma_deg=gamma, gamma_d_deg=-3.0, h_ref_ft=h_ref, flare=t >= 80.0)
+    vm = compute_metrics(make_run({"A": frame})).vehicles["A"]
+    assert vm.window.start_s == 0.0 and vm.window.end_s == pytest.approx(80.0)
+    assert vm.variable("gamma").deviation == pytest.approx(1.0)
+    old = compute_metrics(make_run({"A": frame}), FROM_CAPTURE).vehicles["A"]
+    assert old.window.start_s > 11.0 and old.variable("gamma").deviation == pytest.approx(0.0)
+
+
+@pytest.mark.unit
+def test_h_d_is_the_altitude_the_rate_commands_define() -> None:
+    """h_d = h(t0) + ∫ḣ_cmd dt, not the coordination layer's altitude target h_ref_ft (which
+    jumps to the consensus altitude faster than any vehicle may climb): a vehicle that flies
+    its ḣ command exactly has X_h = 0 whatever h_ref_ft does; one that lags a 10 ft/s step by
+    1 s is 10 ft off."""
+    t = times(60.0)
+    hdot_cmd = np.where(t < 10.0, 0.0, -10.0)
+    h_exact = 1000.0 - 10.0 * np.clip(t - 10.0, 0.0, None)
+    far = dict(h_ref_ft=np.where(t < 5.0, 1000.0, 1500.0), flare=t >= 50.0)
+    exact = state_frame(t, h_agl_ft=h_exact, hdot_fps=hdot_cmd, hdot_cmd_fps=hdot_cmd, **far)
+    assert compute_metrics(make_run({"A": exact})).vehicles["A"].variable(
+        "h"
+    ).deviation == pytest.approx(0.0, abs=1e-9)
+    late = state_frame(
+        t, h_agl_ft=1000.0 - 10.0 * np.clip(t - 11.0, 0.0, None),
+        hdot_fps=np.where(t < 11.0, 0.0, -10.0), hdot_cmd_fps=hdot_cmd, **far,
+    )  # fmt: skip
+    h = compute_metrics(make_run({"A": late})).vehicles["A"].variable("h")
+    assert h.deviation == pytest.approx(10.0, abs=0.3)
+
+
+@pytest.mark.unit
+def test_theta_equilibrium_is_the_phase_trim() -> None:
+    """θ's equilibrium is γ_d + α_trim, α_trim the 20 s centred mean of α (the logged α_d is
+    the level-flight trim of the start): in a steady descent at α = 3.6 deg with α_d = 2.9 deg,
+    θ = γ + α has no deviation; a 0.3 deg pitch wobble with α (the short period) has 0.3."""
+    t = times(120.0)
+    wobble = 0.3 * np.where((t > 60.0) & (t < 61.0), 1.0, 0.0)
+    alpha = 3.6 + wobble
+    frame = state_frame(
+        t, gamma_deg=-3.0, gamma_d_deg=-3.0, alpha_deg=alpha, alpha_d_deg=2.9,
+        theta_deg=-3.0 + alpha, flare=t >= 110.0,
+    )  # fmt: skip
+    theta = compute_metrics(make_run({"A": frame})).vehicles["A"].variable("theta")
+    assert theta.deviation == pytest.approx(0.3, abs=0.02)
+
+
+@pytest.mark.unit
+def test_manoeuvre_step_metrics_judge_the_controller_not_the_reference() -> None:
+    """ḣ_d makes the coordination layer's manoeuvre: 0 -> -25 ft/s, then back to -10 ft/s
+    (a reference that itself overshoots its final value by 150 %). A response that follows it
+    with a 2 s first-order lag has no overshoot of its own, reaches 90 % of the manoeuvre
+    2 ln(25/16) s after the reference does, and has no final error; one that dips 3 ft/s beyond the reference's peak
+    has a 30 % overshoot (of the 10 ft/s manoeuvre)."""
+    t = times(120.0)
+    hdot_d = np.where(t < 10.0, 0.0, np.where(t < 40.0, -25.0, -10.0))
+    lagged = np.zeros_like(t)
+    for i in range(1, t.size):
+        dt = t[i] - t[i - 1]
+        lagged[i] = lagged[i - 1] + dt / 2.0 * (hdot_d[i - 1] - lagged[i - 1])
+    frame = state_frame(t, hdot_fps=lagged, hdot_cmd_fps=hdot_d, flare=t >= 110.0)
+    hdot = compute_metrics(make_run({"A": frame})).vehicles["A"].variable("hdot")
+    assert hdot.step.step == pytest.approx(-10.0)
+    assert hdot.step.overshoot_pct == pytest.approx(0.0, abs=1e-9)
+    # r_ref reaches 0.9 at 10 s; r = lagged/-10 reaches 0.9 when 25 (1 - e^(-s/2)) = 9
+    assert hdot.step.rise_time_s == pytest.approx(-2.0 * math.log(1.0 - 9.0 / 25.0), abs=0.03)
+    assert hdot.step.sse == pytest.approx(0.0, abs=1e-6)
+    dip = lagged - 3.0 * np.exp(-((t - 38.0) ** 2) / 0.5)
+    frame = state_frame(t, hdot_fps=dip, hdot_cmd_fps=hdot_d, flare=t >= 110.0)
+    hdot = compute_metrics(make_run({"A": frame})).vehicles["A"].variable("hdot")
+    assert hdot.step.overshoot_pct == pytest.approx(30.0, abs=1.0)
