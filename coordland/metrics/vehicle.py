@@ -102,8 +102,9 @@ class VariableSpec:
 
 
 TABLE2_VARIABLES: tuple[VariableSpec, ...] = (
-    VariableSpec("theta", "theta_deg", "deg", "gamma_d_deg+alpha_trim_deg", False,
-                 "gamma_d_deg+alpha_d_deg"),
+    VariableSpec(
+        "theta", "theta_deg", "deg", "gamma_d_deg+alpha_trim_deg", False, "gamma_d_deg+alpha_d_deg"
+    ),
     VariableSpec("gamma", "gamma_deg", "deg", "gamma_d_deg", False),
     VariableSpec("nz", "nz_g", "g", "const:1.0", False),
     VariableSpec("q", "q_dps", "dps", "const:0.0", False),
