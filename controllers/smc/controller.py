@@ -80,6 +80,11 @@ class SmcParams:
     speed_delta_kts: float = 3.0  # boundary layer of the speed surface
     speed_epsilon_fps2: float = 1.0  # reaching gain of the speed surface (along-path accel.)
     drag_tau_s: float = 5.0  # low-pass of the thrust-for-zero-acceleration estimate F_0
+    #: In the flare (refs.flare): F = 0, idle, as the autothrottle retards for every other
+    #: controller, and the ḣ surface's λ_ḣ and ε_ḣ scaled by this factor (both of its poles
+    #: this much faster while the flare law's ḣ_d falls to the touchdown sink). 1: no change.
+    flare_hdot_gain: float = 2.0
+    flare_retard: bool = True
 
     NINE: ClassVar[tuple[str, ...]] = (
         "lambda_gamma_per_s", "lambda_alpha_per_s", "lambda_hdot_per_s",
@@ -90,6 +95,12 @@ class SmcParams:
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
+            if f.name == "flare_retard":
+                if not isinstance(value, bool):
+                    raise InputError(
+                        f"sliding-mode parameter flare_retard must be true or false, got {value!r}"
+                    )
+                continue
             if (
                 isinstance(value, bool)
                 or not isinstance(value, int | float)
@@ -176,13 +187,14 @@ class SlidingModeController:
         vt = max(obs.vt_fps, 50.0)
         cos_g = max(math.cos(obs.gamma_deg * DEG), 0.5)
         # 1. ḣ surface (Eq. 18) -> vertical-jerk command -> γ command
+        flare = obs.refs.flare
+        lam_h = p.lambda_hdot_per_s * (p.flare_hdot_gain if flare else 1.0)
+        eps_h = p.epsilon_hdot_fps3 * (p.flare_hdot_gain if flare else 1.0)
         e_h = obs.hdot_fps - obs.refs.hdot_d_fps
         hddot = self._rate("hdot", obs.hdot_fps, dt)
         hddot_d = self._rate("hdot_d", obs.refs.hdot_d_fps, dt)
-        s_h = (hddot - hddot_d) + p.lambda_hdot_per_s * e_h
-        jerk_c = -p.lambda_hdot_per_s * (hddot - hddot_d) - p.epsilon_hdot_fps3 * math.tanh(
-            s_h / p.delta_hdot_fps2
-        )
+        s_h = (hddot - hddot_d) + lam_h * e_h
+        jerk_c = -lam_h * (hddot - hddot_d) - eps_h * math.tanh(s_h / p.delta_hdot_fps2)
         hddot_c = self.hddot_c_fps2 + jerk_c * dt
         if abs(hddot_c) > p.hddot_max_fps2:
             hddot_c = math.copysign(p.hddot_max_fps2, hddot_c)
@@ -247,6 +259,8 @@ class SlidingModeController:
         dcm = v - cm_lin_now
         # F: speed surface -> thrust
         thrust_c = self._thrust(obs, vt, thrust, dt)
+        if flare and p.flare_retard:
+            thrust_c = 0.0
         self._tel = {
             "on_ground": False, "s_hdot_fps2": s_h, "s_gamma_dps": s_g, "s_alpha_dps": s_a,
             "hddot_c_fps2": hddot_c, "gamma_c_deg": gamma_c, "alpha_c_deg": alpha_c, "dcm": dcm,
