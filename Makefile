@@ -48,8 +48,8 @@ rmnc-weights: setup
 	$(BIN)/coordland mc --runs 3 --controller fuzzy --wind-max-kts 15 --turbulence 3 --seed 101 --workers 2 --out $(T)/turb_train
 	$(BIN)/coordland mc --runs 1 --controller fuzzy --wind-max-kts 15 --turbulence 3 --seed 201 --out $(T)/turb_test
 	$(BIN)/coordland mc three_ship_in_trail --runs 1 --controller fuzzy --wind-max-kts 15 --turbulence 3 --seed 301 --out $(T)/in_trail_test
-	$(BIN)/coordland train --from $(T)/calm.mcap $(T)/calm_nocoord.mcap $(T)/turb_train/runs/*.mcap \
-		--holdout a2 --test $(T)/turb_test/runs/*.mcap $(T)/in_trail_test/runs/*.mcap \
+	$(BIN)/coordland train --from $(T)/calm.mcap $(T)/calm_nocoord.mcap $(T)/turb_train/runs/*/*.mcap \
+		--holdout a2 --test $(T)/turb_test/runs/*/*.mcap $(T)/in_trail_test/runs/*/*.mcap \
 		--out controllers/data/rmnc_default.json
 
 # The network of the map alone (controllers/data/fuzzy_bare.json, no augmentation), calm air:
