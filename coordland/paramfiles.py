@@ -49,6 +49,7 @@ EXPECTED: dict[tuple[str, str], str] = {
     ("smc", "params"): "smc",
     ("fuzzy", "params"): "fuzzy",
     ("rmnc", "weights"): "rmnc",
+    ("rmnc", "params"): "fuzzy",  # its augmentation block: the loop around the network
     ("rmnc-mimetic", "params"): "fuzzy",
     ("rmnc-mimetic", "weights"): "rmnc",
 }
