@@ -1,80 +1,190 @@
-"""Cost of the three-vehicle closed loop with logging, per simulated second, divided by the cost
-of stepping the same three bare FGFDMExec instances (same scripts, trimmed) for the same time.
+"""Cost of the closed loop, per controller, against stepping the three bare FGFDMExec.
 
-Both are measured in this one run (best of --repeats), so the ratio is what to read, not the
-seconds (the machines are noisy). Target: ratio <= 2.0.
+What is compared (issue 11), for each controller, within this one run:
 
-    .venv/bin/python benchmarks/bench_loop.py [--sim-seconds 60] [--repeats 3] [--controller baseline]
+* **loop**: ``coordland run`` of the default coordinated scenario (three vehicles, logging on)
+  flown to its end (the whole mission: approach, flare, touchdown, roll-out until every vehicle
+  has slowed below 40 kt), minus the same run stopped after ``--short-s`` simulated seconds.
+  The difference cancels the start-up (loading, trimming, the log's header and footer), so what
+  remains is the cost of the simulated seconds in between.
+* **bare**: the three FGFDMExec of the shipped approach scripts (``scripts/approach_a*.xml``,
+  loaded and trimmed as the runner does, outside the timing), stepped in lockstep over the same
+  window: each from ``--short-s`` to the time its vehicle ended in the loop's long run. Only
+  ``fdm.run()`` is timed.
+
+The ratio loop / bare is what to read, not the seconds: the two sides are interleaved (per
+repeat: bare, long, short for every controller in turn) and each figure is the best of
+``--repeats``, so a machine shared with other work changes both sides alike. CPU-time ratios are
+printed too (they differ from the wall-clock ones where work leaves the stepping thread).
+Target (issue 11): every ratio <= 1.5, and rmnc-mimetic's loop <= 2x plain rmnc's.
+
+    .venv/bin/python benchmarks/bench_loop.py [--repeats 3] [--short-s 20]
+                                              [--controllers baseline,smc,fuzzy,rmnc,rmnc-mimetic]
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import os
+import sys
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import jsbsim
 
-from coordland.controllers.registry import ControllerOptions, controller_factory
+from coordland.controllers.registry import CONTROLLERS, ControllerOptions, controller_factory
+from coordland.log.reader import read_run
 from coordland.paths import REPO_ROOT
 from coordland.runner import RunOptions, run_scenario
-from coordland.scenario import load_scenario, resolve_scenario_path
+from coordland.scenario import Scenario, load_scenario, resolve_scenario_path
 
 jsbsim.FGJSBBase().debug_lvl = 0
 
+DEFAULT_CONTROLLERS = ("baseline", "smc", "fuzzy", "rmnc", "rmnc-mimetic")
 
-def bare(scenario, sim_s: float) -> float:
-    """Load, trim and step the three FGFDMExec: what a run costs with nothing of ours around it
-    (the closed-loop figure includes loading and trimming too)."""
-    t0 = time.perf_counter()
+
+@dataclass(frozen=True, slots=True)
+class Timing:
+    wall_s: float
+    cpu_s: float
+
+
+def _timed(fn) -> tuple[Timing, object]:
+    w0, c0 = time.perf_counter(), time.process_time()
+    value = fn()
+    return Timing(time.perf_counter() - w0, time.process_time() - c0), value
+
+
+def loop_run(
+    scenario: Scenario, controller: str, duration_s: float | None, out: Path
+) -> tuple[Timing, dict[str, float], float]:
+    """(time of the whole ``run_scenario`` call, per-vehicle end time, simulated end time)."""
+    make = controller_factory(controller, ControllerOptions())
+    timing, result = _timed(
+        lambda: run_scenario(scenario, make, controller, RunOptions(out, duration_s=duration_s))
+    )
+    events = read_run(out).events
+    ends: dict[str, float] = {}
+    for v in (spec.name for spec in scenario.vehicles):
+        rows = events[(events["vehicle"] == v) & events["text"].str.startswith("end: ")]
+        ends[v] = float(rows["t_s"].iloc[0]) if len(rows) else result.sim_time_s  # type: ignore[attr-defined]
+    return timing, ends, result.sim_time_s  # type: ignore[attr-defined]
+
+
+@contextlib.contextmanager
+def quiet_stdout():
+    """JSBSim's script event notices go to the C-level stdout; keep the report readable."""
+    sys.stdout.flush()
+    saved, devnull = os.dup(1), os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, 1)
+        yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+        os.close(devnull)
+
+
+def bare_steps(scenario: Scenario, start_s: float, ends_s: dict[str, float]) -> Timing:
+    """Step the bare FGFDMExec from ``start_s`` to each vehicle's end time; only stepping timed."""
     fdms = []
     for spec in scenario.vehicles:
         fdm = jsbsim.FGFDMExec(str(REPO_ROOT), None)
         fdm.set_debug_level(0)
-        assert fdm.load_script(str(spec.script))
+        assert fdm.load_script(str(spec.script)), spec.script
         fdm.run_ic()
         fdm.do_trim(1)
         fdms.append(fdm)
-    n = int(round(sim_s * scenario.fdm_rate_hz))
-    for _ in range(n):
+    rate = scenario.fdm_rate_hz
+    k0 = int(round(start_s * rate))
+    for _ in range(k0):
         for fdm in fdms:
             fdm.run()
-    return time.perf_counter() - t0
+    stops = [int(round(ends_s[spec.name] * rate)) for spec in scenario.vehicles]
+    k_end = max(stops)
+    runs = [fdm.run for fdm in fdms]
 
+    def step() -> None:
+        active = list(zip(stops, runs, strict=True))
+        for k in range(k0, k_end):
+            if any(stop <= k for stop, _ in active):
+                active = [(stop, run) for stop, run in active if stop > k]
+            for _, run in active:
+                run()
 
-def closed(scenario, sim_s: float, controller: str, out: Path, k: int) -> float:
-    make = controller_factory(controller, ControllerOptions())
-    t0 = time.perf_counter()
-    run_scenario(scenario, make, controller, RunOptions(out / f"bench{k}.mcap", duration_s=sim_s))
-    return time.perf_counter() - t0
+    return _timed(step)[0]
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--sim-seconds", type=float, default=60.0)
     ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--controller", default="baseline")
+    ap.add_argument("--short-s", type=float, default=20.0)
+    ap.add_argument("--controllers", default=",".join(DEFAULT_CONTROLLERS))
     args = ap.parse_args()
+    controllers = [c for c in args.controllers.split(",") if c]
+    unknown = [c for c in controllers if c not in CONTROLLERS]
+    if unknown:
+        raise SystemExit(f"unknown controller(s) {unknown}; valid: {', '.join(CONTROLLERS)}")
     scripts = REPO_ROOT / "scripts"
     scenario = load_scenario(resolve_scenario_path(None, scripts), scripts)
-    with tempfile.TemporaryDirectory() as tmp:
-        closed_s = min(
-            closed(scenario, args.sim_seconds, args.controller, Path(tmp), k)
-            for k in range(args.repeats)
+    best: dict[tuple[str, str], Timing] = {}
+    span_s: dict[str, float] = {}
+
+    def keep(key: tuple[str, str], t: Timing) -> None:
+        old = best.get(key)
+        best[key] = Timing(
+            min(t.wall_s, old.wall_s) if old else t.wall_s,
+            min(t.cpu_s, old.cpu_s) if old else t.cpu_s,
         )
-    bare_s = min(bare(scenario, args.sim_seconds) for _ in range(args.repeats))
-    # both figures include loading and trimming; the closed loop also validates inputs and writes the log
+
+    with tempfile.TemporaryDirectory(prefix="bench-loop-") as tmp:
+        for r in range(args.repeats):
+            for c in controllers:
+                long_t, ends, sim_end = loop_run(
+                    scenario, c, None, Path(tmp) / f"{c}_{r}_long.mcap"
+                )
+                short_t, _, _ = loop_run(
+                    scenario, c, args.short_s, Path(tmp) / f"{c}_{r}_short.mcap"
+                )
+                with quiet_stdout():
+                    bare_t = bare_steps(scenario, args.short_s, ends)
+                keep((c, "long"), long_t)
+                keep((c, "short"), short_t)
+                keep((c, "bare"), bare_t)
+                span_s[c] = sim_end - args.short_s
+                print(
+                    f"  repeat {r + 1}/{args.repeats} {c:13s} long {long_t.wall_s:6.2f} s, "
+                    f"short {short_t.wall_s:5.2f} s, bare {bare_t.wall_s:5.2f} s",
+                    flush=True,
+                )
     print(
-        f"simulated {args.sim_seconds:g} s, 3 vehicles, controller {args.controller}, best of {args.repeats}"
+        f"\nbench_loop: default scenario, 3 vehicles, logging on; window {args.short_s:g} s .. end "
+        f"of mission; best of {args.repeats}, interleaved"
     )
     print(
-        f"bare FGFDMExec (load, trim, step): {1e3 * bare_s / args.sim_seconds:8.2f} ms per simulated second"
+        f"{'controller':13s} {'window s':>8s} {'bare ms/s':>9s} {'loop ms/s':>9s} "
+        f"{'ratio':>6s} {'cpu ratio':>9s}"
     )
-    print(
-        f"closed loop with logging         : {1e3 * closed_s / args.sim_seconds:8.2f} ms per simulated second"
-    )
-    print(f"ratio closed/bare                : {closed_s / bare_s:8.2f}  (target <= 2.0)")
+    loop_ms: dict[str, float] = {}
+    for c in controllers:
+        span = span_s[c]
+        lw = best[(c, "long")].wall_s - best[(c, "short")].wall_s
+        lc = best[(c, "long")].cpu_s - best[(c, "short")].cpu_s
+        bw, bc = best[(c, "bare")].wall_s, best[(c, "bare")].cpu_s
+        loop_ms[c] = 1e3 * lw / span
+        print(
+            f"{c:13s} {span:8.1f} {1e3 * bw / span:9.2f} {loop_ms[c]:9.2f} "
+            f"{lw / bw:6.2f} {lc / bc:9.2f}"
+        )
+    if "rmnc" in loop_ms and "rmnc-mimetic" in loop_ms:
+        print(
+            f"rmnc-mimetic / rmnc loop cost: {loop_ms['rmnc-mimetic'] / loop_ms['rmnc']:.2f} "
+            "(target <= 2)"
+        )
+    print("targets: ratio <= 1.5 for every controller (issue 11)")
 
 
 if __name__ == "__main__":

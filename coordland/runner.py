@@ -26,7 +26,8 @@ from coordland.controllers.allocation.effectiveness import pitch_effectiveness
 from coordland.controllers.base import Controller, Observation, PitchCommand, References
 from coordland.coordination import Coordinator, Guidance
 from coordland.errors import InputError
-from coordland.log.writer import RowEncoder, RunLogWriter, RunwayDrawing
+from coordland.log.background import LogWriter, open_run_log
+from coordland.log.writer import RowEncoder, RunwayDrawing
 from coordland.model import VehicleModel
 from coordland.paths import jsbsim_root
 from coordland.runinfo import run_metadata
@@ -238,7 +239,7 @@ def _run_scenario(
         for f in flights:
             f.vehicle.set(P.HDOT_SOURCE, 1.0)
     progress = Progress(duration, options.progress)
-    with RunLogWriter(
+    with open_run_log(
         options.out_path,
         vehicles=[f.vehicle.name for f in flights],
         metadata=metadata,
@@ -266,7 +267,7 @@ def _run_scenario(
                 )  # fmt: skip
                 # the FDM-rate work: one step and, until touchdown, one weight-on-wheels read
                 stepping = [
-                    (f, f.vehicle.fdm.run, f.vehicle.wow)
+                    (f, f.vehicle.fdm.run, f.vehicle.wow_value)
                     for f in active
                     if f.status == STATUS_FLYING
                 ]
@@ -275,7 +276,7 @@ def _run_scenario(
                     continue
                 if not run():
                     _finish(f, "time limit", "the JSBSim script ended", log, t_s)
-                elif f.touchdown_t_s is None and wow():  # touchdown, caught at the FDM rate
+                elif f.touchdown_t_s is None and wow() > 0.5:  # touchdown, at the FDM rate
                     _touchdown(f, env, log, t_s + fdm_dt)
             if k % tf_every == 0:
                 log.pose(
@@ -299,7 +300,7 @@ def _control_step(
     flights: list[Flight],
     active: list[Flight],
     coordinator: Coordinator | None,
-    log: RunLogWriter,
+    log: LogWriter,
     t_s: float,
     ctrl_dt: float,
     fix: bool,
@@ -346,7 +347,7 @@ def _control_step(
 
 
 def log_guidance(
-    log: RunLogWriter, f: Flight, t_s: float, g: Guidance, coordinator: Coordinator | None
+    log: LogWriter, f: Flight, t_s: float, g: Guidance, coordinator: Coordinator | None
 ) -> None:
     """/V/coordination: the consensus state and what this vehicle received from each neighbour."""
     assert coordinator is not None
@@ -401,8 +402,10 @@ COORDINATION_SCHEMA: dict[str, object] = {
 
 
 def _finite_command(cmd: PitchCommand) -> bool:
-    values = [x for x in (cmd.elevator_deg, cmd.tvc_deg, cmd.dcm) if x is not None]
-    return all(math.isfinite(x) for x in values)
+    for x in (cmd.elevator_deg, cmd.tvc_deg, cmd.dcm):
+        if x is not None and not math.isfinite(x):
+            return False
+    return True
 
 
 def _apply(f: Flight, cmd: PitchCommand, raw: list[float], t_s: float, dt_s: float) -> None:
@@ -443,7 +446,7 @@ def allocator_config(model: VehicleModel) -> AllocatorConfig:
     )  # fmt: skip
 
 
-def _finish(f: Flight, status: str, reason: str, log: RunLogWriter, t_s: float) -> None:
+def _finish(f: Flight, status: str, reason: str, log: LogWriter, t_s: float) -> None:
     f.status = status
     f.reason = reason
     level = "INFO" if status == "landed" else "ERROR"
@@ -451,9 +454,22 @@ def _finish(f: Flight, status: str, reason: str, log: RunLogWriter, t_s: float) 
 
 
 def _check_envelope(
-    f: Flight, raw: list[float], env: dict[str, float], log: RunLogWriter, t_s: float
+    f: Flight, raw: list[float], env: dict[str, float], log: LogWriter, t_s: float
 ) -> None:
     airborne = raw[V.I_WOW] < 0.5
+    if (
+        abs(raw[V.I_PHI]) <= env["max_bank_deg"]
+        and (
+            not airborne
+            or (
+                env["min_alpha_deg"] <= raw[V.I_ALPHA] <= env["max_alpha_deg"]
+                and raw[V.I_VC] >= env["min_vc_kts_airborne"]
+            )
+        )
+        and abs(raw[V.I_Y]) <= env["max_cross_track_m"]
+        and raw[V.I_H_AGL] <= env["max_h_agl_ft"]
+    ):
+        return  # inside the envelope (the usual case): no list, no messages
     problems = []
     if abs(raw[V.I_PHI]) > env["max_bank_deg"]:
         problems.append(f"bank {raw[V.I_PHI]:.1f} deg")
@@ -470,7 +486,7 @@ def _check_envelope(
 
 
 def _check_state(
-    f: Flight, raw: list[float], env: dict[str, float], log: RunLogWriter, t_s: float
+    f: Flight, raw: list[float], env: dict[str, float], log: LogWriter, t_s: float
 ) -> None:
     """End reasons visible in one state read: divergence, crash, landed, envelope exit."""
     if not math.isfinite(sum(raw)):  # a NaN or infinity anywhere makes the sum non-finite
@@ -491,7 +507,7 @@ def _check_state(
     _check_envelope(f, raw, env, log, t_s)
 
 
-def _touchdown(f: Flight, env: dict[str, float], log: RunLogWriter, t_s: float) -> None:
+def _touchdown(f: Flight, env: dict[str, float], log: LogWriter, t_s: float) -> None:
     """The first step with weight on wheels: /V/touchdown at the FDM rate; a hard one is a crash."""
     veh = f.vehicle
     f.touchdown_t_s = t_s

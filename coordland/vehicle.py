@@ -99,6 +99,12 @@ class Vehicle:
         self._ext_tvc = n(P.EXT_TVC_CMD_DEG)
         self._ext_hdot = n(P.EXT_HDOT_CMD_FPS)
         self._speed_cmd = n(P.SPEED_CMD_KTS)
+        # bound readers of the cached nodes, for the per-step calls (no attribute look-up)
+        self._state_getters = tuple(node.get_double_value for node in self._state_nodes)
+        self._thrust_getters = tuple(node.get_double_value for node in self._thrust_nodes)
+        self._structure_getters = tuple(node.get_double_value for node in self._structure)
+        #: ``wow_value() > 0.5`` is :meth:`wow`, without a Python call in between (FDM rate)
+        self.wow_value = self._wow.get_double_value
 
     def _node(self, name: str) -> jsbsim.FGPropertyNode:
         node = self._pm.get_node(name)
@@ -134,15 +140,15 @@ class Vehicle:
         return self._wow.get_double_value() > 0.5
 
     def structure_contact(self) -> bool:
-        for node in self._structure:
-            if node.get_double_value() > 0.5:
+        for get in self._structure_getters:
+            if get() > 0.5:
                 return True
         return False
 
     def raw_state(self) -> list[float]:
         """The values of STATE_PROPS, then total thrust."""
-        values = [node.get_double_value() for node in self._state_nodes]
-        values.append(sum(node.get_double_value() for node in self._thrust_nodes))
+        values = [get() for get in self._state_getters]
+        values.append(sum([get() for get in self._thrust_getters]))
         return values
 
     def command_guidance(self, hdot_cmd_fps: float, speed_cmd_kts: float) -> None:

@@ -193,3 +193,35 @@ def test_messages_not_matching_the_fields_are_refused(tmp_path: Path) -> None:
         writer.finish()
     with pytest.raises(InputError, match="does not match the field list"):
         read_run(path)
+
+
+def test_old_17g_logs_read_exactly_with_the_fast_json(tmp_path: Path) -> None:
+    """Logs written before the orjson encoder used %.17g, which writes integral floats without
+    a point ("3", "-0"). The reader moved from json.loads(parse_int=float) to orjson, which
+    returns ints for them: 3 must still read as 3.0 and -0 as -0.0 (sign kept), and the float
+    columns of every other row must be untouched."""
+    path = tmp_path / "old.mcap"
+    names = list(STATE_FIELDS)
+    with path.open("wb") as f:
+        writer = Writer(f)
+        writer.start()
+        writer.add_metadata("run", {"vehicles": "a1", "epoch_ns": "0"})
+        schema_id = writer.register_schema("coordland.State", "jsonschema", b"{}")
+        channel = writer.register_channel("/a1/state", "json", schema_id)
+        for k, special in enumerate(("3", "-0", "0.1")):
+            parts = []
+            for i, (name, kind) in enumerate(STATE_FIELDS.items()):
+                if kind is bool:
+                    parts.append(f'"{name}":false')
+                elif name == "t_s":
+                    parts.append(f'"{name}":{k}')
+                else:
+                    parts.append(f'"{name}":{special if i == 4 else "%.17g" % (i / 7.0)}')
+            writer.add_message(channel, k, ("{" + ",".join(parts) + "}").encode(), k)
+        writer.finish()
+    state = read_run(path).state["a1"]
+    alpha = state[names[4]].to_numpy()
+    assert alpha.tolist() == [3.0, 0.0, 0.1]
+    assert math.copysign(1.0, alpha[1]) == -1.0
+    assert state["t_s"].tolist() == [0.0, 1.0, 2.0]
+    assert state[names[5]].tolist() == [float("%.17g" % (5 / 7.0))] * 3

@@ -1,0 +1,336 @@
+"""The run log written by a process of its own, so encoding and compression leave the loop.
+
+``BackgroundLogWriter`` has the per-message API of :class:`coordland.log.writer.RunLogWriter`
+(``state``, ``command``, ``touchdown``, ``fix``, ``pose``, ``scene``, ``event``, ``message``,
+``message_encoded``, ``close``, ``abort``, context manager). It forks a child that builds the
+real ``RunLogWriter`` and replays the calls, in order, from batches the parent pickles down a
+pipe: the parent's cost per message is appending one tuple to a list (about 0.2 µs, against
+about 6 µs to encode, append and compress it), and the file is the same byte for byte, because
+the same writer makes the same calls.
+
+Semantics, compared with the in-process writer:
+
+* construction raises the same ``InputError`` (the child reports it before the first message);
+* a programming error in a per-message call (an unknown vehicle, a wrong number of values)
+  surfaces at ``close`` or ``abort`` (as ``ValueError``), not at the call;
+* a call is sent at the latest when its simulated time reaches the next flush point of the log
+  (every ``flush_interval_s``), so the child flushes its chunks about as often as before;
+* if the parent dies without closing (a JSBSim abort, SIGKILL), the child reads end-of-file,
+  aborts the log (``.partial`` with an ERROR event and an ``aborted`` status; the in-process
+  writer would have left a ``.partial`` without footer) and exits.
+
+Used where ``os.fork`` exists (Linux, macOS) and the environment variable
+``COORDLAND_LOG_IN_PROCESS`` is not set; :func:`open_run_log` chooses.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import pickle
+import signal
+import struct
+import sys
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from types import TracebackType
+from typing import Any
+
+try:
+    import fcntl
+except ImportError:  # not on Windows (which has no os.fork either)
+    fcntl = None  # type: ignore[assignment]
+
+from coordland.errors import InputError
+from coordland.log.writer import RunLogWriter, RunwayDrawing
+
+__all__ = ["BackgroundLogWriter", "LogWriter", "open_run_log"]
+
+#: Calls kept in the parent before a batch is sent (also sent at every flush point).
+BATCH_CALLS = 1024
+#: Pipe buffer asked for, so a batch (about 0.3 MB of pickled calls) fits without waiting.
+PIPE_BYTES = 1 << 20
+_LENGTH = struct.Struct("<Q")
+_IN_PROCESS_ENV = "COORDLAND_LOG_IN_PROCESS"
+
+
+def open_run_log(path: Path, **kwargs: Any) -> LogWriter:
+    """A background writer where ``os.fork`` exists, else the in-process ``RunLogWriter``.
+
+    ``COORDLAND_LOG_IN_PROCESS=1`` forces the in-process writer (same bytes either way)."""
+    if hasattr(os, "fork") and not os.environ.get(_IN_PROCESS_ENV):
+        return BackgroundLogWriter(path, **kwargs)
+    return RunLogWriter(path, **kwargs)
+
+
+def _widen(fd: int) -> None:
+    """Ask for a 1 MiB pipe buffer (Linux; the default 64 KiB makes the parent wait for the
+    child on every batch). Best effort: elsewhere, or over the system limit, nothing changes."""
+    setpipe = getattr(fcntl, "F_SETPIPE_SZ", None) if fcntl is not None else None
+    if setpipe is not None:
+        try:
+            fcntl.fcntl(fd, setpipe, PIPE_BYTES)
+        except OSError:
+            pass
+
+
+def _write_all(fd: int, data: bytes) -> None:
+    view = memoryview(data)
+    while view:
+        n = os.write(fd, view)
+        view = view[n:]
+
+
+def _read_exact(fd: int, n: int) -> bytes | None:
+    """``n`` bytes from ``fd``, or None at end-of-file."""
+    parts = []
+    while n:
+        chunk = os.read(fd, min(n, 1 << 20))
+        if not chunk:
+            return None
+        parts.append(chunk)
+        n -= len(chunk)
+    return b"".join(parts)
+
+
+def _send(fd: int, obj: object) -> None:
+    data = pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)
+    _write_all(fd, _LENGTH.pack(len(data)) + data)
+
+
+def _receive(fd: int) -> Any:
+    head = _read_exact(fd, _LENGTH.size)
+    if head is None:
+        return None
+    body = _read_exact(fd, _LENGTH.unpack(head)[0])
+    return None if body is None else pickle.loads(body)
+
+
+class BackgroundLogWriter:
+    """:class:`RunLogWriter` in a forked child process; same arguments, same file.
+
+    Raises
+    ------
+    InputError
+        As ``RunLogWriter`` (the output exists, its folder is missing or not writable, a bad
+        argument), or when the child cannot be started.
+    """
+
+    def __init__(self, path: Path, **kwargs: Any) -> None:
+        self.path = Path(path)
+        self.partial_path = self.path.with_name(self.path.name + ".partial")
+        self.vehicles = tuple(kwargs.get("vehicles", ()))
+        interval = float(kwargs.get("flush_interval_s", 5.0))
+        self._interval = interval if math.isfinite(interval) and interval > 0 else 5.0
+        self._next_send_s = self._interval
+        self._calls: list[tuple[Any, ...]] = []
+        self._add = self._calls.append
+        self._status = "open"
+        cmd_r, cmd_w = os.pipe()
+        rep_r, rep_w = os.pipe()
+        _widen(cmd_w)
+        sys.stdout.flush()
+        sys.stderr.flush()
+        try:
+            pid = os.fork()
+        except OSError as exc:
+            for fd in (cmd_r, cmd_w, rep_r, rep_w):
+                os.close(fd)
+            raise InputError(f"run log {self.path}: cannot start its writer: {exc}") from None
+        if pid == 0:  # the child: never returns
+            os.close(cmd_w)
+            os.close(rep_r)
+            _child_main(cmd_r, rep_w, self.path, kwargs)
+        os.close(cmd_r)
+        os.close(rep_w)
+        self._pid = pid
+        self._cmd = cmd_w
+        self._rep = rep_r
+        reply = _receive(self._rep)
+        if reply != ("ready",):
+            self._reap()
+            self._status = "failed"
+            _raise(reply, f"run log {self.path}: its writer process died while starting")
+
+    # --- the per-message API (queued) ----------------------------------------------------------
+    def _queue(self, t_s: float, call: tuple[Any, ...]) -> None:
+        self._add(call)
+        if t_s >= self._next_send_s or len(self._calls) >= BATCH_CALLS:
+            if t_s >= self._next_send_s and math.isfinite(t_s):
+                self._next_send_s = (math.floor(t_s / self._interval) + 1.0) * self._interval
+            self._send_batch()
+
+    def _send_batch(self) -> None:
+        if self._status != "open":
+            raise ValueError(f"run log {self.partial_path} is {self._status}")
+        if self._calls:
+            batch = self._calls
+            self._calls = []
+            self._add = self._calls.append
+            try:
+                _send(self._cmd, ("calls", batch))
+            except BrokenPipeError:
+                self._status = "failed"
+                self._reap()
+                raise InputError(f"run log {self.path}: its writer process died") from None
+
+    def state(self, vehicle: str, t_s: float, values: Sequence[float | bool]) -> None:
+        self._queue(t_s, ("state", vehicle, t_s, values))
+
+    def command(self, vehicle: str, t_s: float, values: Sequence[Any]) -> None:
+        self._queue(t_s, ("command", vehicle, t_s, values))
+
+    def touchdown(self, vehicle: str, t_s: float, values: Sequence[Any]) -> None:
+        self._queue(t_s, ("touchdown", vehicle, t_s, values))
+
+    def fix(self, vehicle: str, t_s: float, lat_deg: float, lon_deg: float, alt_m: float) -> None:
+        self._queue(t_s, ("fix", vehicle, t_s, lat_deg, lon_deg, alt_m))
+
+    def pose(
+        self, t_s: float, poses: Sequence[tuple[str, float, float, float, float, float, float]]
+    ) -> None:
+        self._queue(t_s, ("pose", t_s, poses))
+
+    def scene(self, t_s: float, runways: Sequence[RunwayDrawing]) -> None:
+        self._queue(t_s, ("scene", t_s, runways))
+
+    def event(self, t_s: float, level: str, text: str, vehicle: str | None = None) -> None:
+        self._queue(t_s, ("event", t_s, level, text, vehicle))
+
+    def message(
+        self,
+        topic: str,
+        t_s: float,
+        payload: Mapping[str, object],
+        schema_name: str,
+        schema: Mapping[str, Any],
+    ) -> None:
+        self._queue(t_s, ("message", topic, t_s, payload, schema_name, schema))
+
+    def message_encoded(
+        self, topic: str, t_s: float, data: bytes, schema_name: str, schema: Mapping[str, Any]
+    ) -> None:
+        self._queue(t_s, ("message_encoded", topic, t_s, data, schema_name, schema))
+
+    # --- the end ---------------------------------------------------------------------------------
+    def _end(self, command: tuple[Any, ...]) -> Path:
+        if self._status in ("complete", "aborted"):
+            return self.path if self._status == "complete" else self.partial_path
+        if self._status != "open":
+            raise InputError(f"run log {self.path}: its writer process died")
+        try:
+            self._send_batch()
+            _send(self._cmd, command)
+        except BrokenPipeError:
+            pass
+        reply = _receive(self._rep)
+        self._reap()
+        if reply is not None and reply[0] == "done":
+            self._status = reply[1]
+            return Path(reply[2])
+        self._status = "failed"
+        _raise(reply, f"run log {self.path}: its writer process died before finishing")
+        raise AssertionError("unreachable")
+
+    def close(self) -> Path:
+        """Finish the file, fsync it and rename ``NAME.mcap.partial`` to ``NAME.mcap``."""
+        return self._end(("close",))
+
+    def abort(self, reason: str) -> Path:
+        """Log ``reason`` as an ERROR event, finish the file, and leave it as ``.partial``."""
+        return self._end(("abort", reason))
+
+    def _reap(self) -> None:
+        for fd in (self._cmd, self._rep):
+            try:
+                os.close(fd)
+            except OSError:
+                pass
+        try:
+            os.waitpid(self._pid, 0)
+        except ChildProcessError:
+            pass
+
+    def __enter__(self) -> BackgroundLogWriter:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        if exc_type is None:
+            self.close()
+            return
+        try:
+            self.abort(f"{exc_type.__name__}: {exc}")
+        except Exception as err:  # keep the original exception; say that the log also failed
+            if exc is not None and hasattr(exc, "add_note"):
+                exc.add_note(f"writing the aborted run log also failed: {err}")
+
+    def __del__(self) -> None:  # an unclosed writer: let the child finish as aborted
+        if getattr(self, "_status", "") == "open":
+            self._status = "failed"
+            self._reap()
+
+
+def _raise(reply: Any, fallback: str) -> None:
+    if reply is not None and reply[0] == "error":
+        kind, text = reply[1], reply[2]
+        raise (InputError if kind == "InputError" else ValueError)(text)
+    raise InputError(fallback)
+
+
+def _child_main(cmd: int, rep: int, path: Path, kwargs: dict[str, Any]) -> None:
+    """The writer process: build the writer, replay batches of calls, finish; never returns."""
+    status = 0
+    try:
+        # the child lives as long as the parent's end of the pipe: a Ctrl-C or SIGTERM of the
+        # process group reaches the parent, which aborts or closes the log through the pipe
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        try:
+            log = RunLogWriter(path, **kwargs)
+        except (InputError, ValueError) as exc:
+            _send(rep, ("error", type(exc).__name__, str(exc)))
+            os._exit(0)
+        _send(rep, ("ready",))
+        error: BaseException | None = None
+        methods = {
+            name: getattr(log, name)
+            for name in ("state", "command", "touchdown", "fix", "pose", "scene", "event",
+                         "message", "message_encoded")
+        }  # fmt: skip
+        while True:
+            item = _receive(cmd)
+            if item is None:  # the parent died without closing
+                log.abort("the run's process ended without closing its log")
+                break
+            if item[0] == "calls":
+                if error is None:
+                    try:
+                        for call in item[1]:
+                            methods[call[0]](*call[1:])
+                    except Exception as exc:  # noqa: BLE001 - reported at close
+                        error = exc
+                continue
+            if error is not None:
+                log.abort(f"{type(error).__name__}: {error}")
+                _send(rep, ("error", type(error).__name__, str(error)))
+                break
+            try:
+                done = log.close() if item[0] == "close" else log.abort(item[1])
+            except (InputError, ValueError) as exc:
+                _send(rep, ("error", type(exc).__name__, str(exc)))
+                break
+            _send(rep, ("done", "complete" if item[0] == "close" else "aborted", str(done)))
+            break
+    except BaseException:  # noqa: BLE001 - never fall back into the parent's code
+        status = 1
+    finally:
+        os._exit(status)
+
+
+#: Either writer: the same methods, the same file.
+LogWriter = RunLogWriter | BackgroundLogWriter

@@ -1,0 +1,120 @@
+"""The run log written by a forked child (coordland/log/background.py): the same bytes as the
+in-process writer, the same refusals, and a log that survives the death of the run's process."""
+
+from __future__ import annotations
+
+import os
+import signal
+import time
+from pathlib import Path
+
+import pytest
+from test_log_writer import command_values, state_values
+
+from coordland.errors import InputError
+from coordland.log import background
+from coordland.log.background import BackgroundLogWriter, open_run_log
+from coordland.log.reader import read_run
+from coordland.log.writer import RunLogWriter, RunwayDrawing
+
+pytestmark = pytest.mark.unit
+
+VEHICLES = ("a1", "a2")
+
+
+def fill(log: RunLogWriter | BackgroundLogWriter, steps: int = 400) -> None:
+    """Every kind of call, over 10 s of simulated time (two flush points, several batches)."""
+    log.scene(0.0, [RunwayDrawing("27", 0.0, 0.0, 270.0, 2000.0, 45.0)])
+    log.event(0.0, "INFO", "start", "a1")
+    for k in range(steps):
+        t_s = k * 0.025
+        for v in VEHICLES:
+            log.state(v, t_s, state_values(t_s, k))
+            log.command(v, t_s, command_values(t_s, k, "tvc_rate" if k == 7 else ""))
+            log.message(f"/{v}/controller", t_s, {"t_s": t_s, "u_deg": 0.1 * k, "on": k % 2 == 0},
+                        "coordland.ControllerTelemetry",
+                        {"type": "object", "properties": {"t_s": {"type": "number"}}})  # fmt: skip
+        if k % 4 == 0:
+            log.message_encoded("/a1/coordination", t_s, b'{"t_s":%r}' % t_s, "coordland.Coordination",
+                                {"type": "object", "properties": {}})  # fmt: skip
+        if k % 8 == 0:
+            log.fix("a1", t_s, 48.0 + k * 1e-7, 11.0, 520.25)
+            log.pose(t_s, [(v, 1.0 * k, 2.0, 3.0, 0.1, 0.2, 0.3) for v in VEHICLES])
+    log.touchdown("a2", 9.5, (9.5, 4.25, 310.0, -1.5, 131.0, 5.5, 1.4))
+    log.event(9.975, "WARNING", "end", None)
+
+
+def kwargs() -> dict:
+    return {"vehicles": VEHICLES, "metadata": {"scenario": "s"}, "attachments": {"s.toml": b"x"}}
+
+
+def test_same_bytes_as_the_in_process_writer(tmp_path: Path, monkeypatch) -> None:
+    monkeypatch.setattr(background, "BATCH_CALLS", 97)  # many batches, cut at odd places
+    with RunLogWriter(tmp_path / "here.mcap", **kwargs()) as log:
+        fill(log)
+    with BackgroundLogWriter(tmp_path / "there.mcap", **kwargs()) as log:
+        fill(log)
+    assert (tmp_path / "here.mcap").read_bytes() == (tmp_path / "there.mcap").read_bytes()
+    assert not list(tmp_path.glob("*.partial"))
+
+
+def test_open_run_log_chooses_and_can_be_forced_in_process(tmp_path: Path, monkeypatch) -> None:
+    log = open_run_log(tmp_path / "a.mcap", **kwargs())
+    assert isinstance(log, BackgroundLogWriter) == hasattr(os, "fork")
+    log.close()
+    monkeypatch.setenv("COORDLAND_LOG_IN_PROCESS", "1")
+    log = open_run_log(tmp_path / "b.mcap", **kwargs())
+    assert isinstance(log, RunLogWriter)
+    log.close()
+
+
+@pytest.mark.parametrize("existing", ["run.mcap", "run.mcap.partial"])
+def test_refuses_an_existing_output_at_construction(tmp_path: Path, existing: str) -> None:
+    (tmp_path / existing).write_bytes(b"precious")
+    with pytest.raises(InputError, match="exists; refusing to overwrite"):
+        BackgroundLogWriter(tmp_path / "run.mcap", **kwargs())
+    assert (tmp_path / existing).read_bytes() == b"precious"
+
+
+def test_exception_in_block_aborts_and_keeps_partial(tmp_path: Path) -> None:
+    with pytest.raises(RuntimeError, match="boom"):
+        with BackgroundLogWriter(tmp_path / "run.mcap", **kwargs()) as log:
+            log.state("a1", 0.5, state_values(0.5, 0))
+            raise RuntimeError("boom")
+    run = read_run(tmp_path / "run.mcap.partial", allow_partial=True)
+    assert not run.complete and not (tmp_path / "run.mcap").exists()
+    assert run.events["text"].tolist() == ["run aborted: RuntimeError: boom"]
+
+
+def test_a_bad_call_surfaces_at_close_and_keeps_partial(tmp_path: Path) -> None:
+    log = BackgroundLogWriter(tmp_path / "run.mcap", **kwargs())
+    log.state("a1", 0.0, state_values(0.0, 0))
+    log.state("zz", 0.025, state_values(0.025, 1))  # unknown vehicle: refused in the child
+    with pytest.raises(ValueError, match="vehicle 'zz' is not one of a1, a2"):
+        log.close()
+    assert (tmp_path / "run.mcap.partial").exists() and not (tmp_path / "run.mcap").exists()
+
+
+def test_the_log_outlives_a_killed_run(tmp_path: Path) -> None:
+    """A JSBSim abort kills the run's process without any clean-up: the writer child reads
+    end-of-file, aborts the log (footer written, status aborted) and exits."""
+    pid = os.fork()
+    if pid == 0:  # the "run": log 6 s, then die by SIGKILL with the writer still open
+        try:
+            log = BackgroundLogWriter(tmp_path / "run.mcap", **kwargs())
+            for k in range(240):
+                log.state("a1", k * 0.025, state_values(k * 0.025, k))
+        finally:
+            os.kill(os.getpid(), signal.SIGKILL)
+    _, status = os.waitpid(pid, 0)
+    assert os.WIFSIGNALED(status) and os.WTERMSIG(status) == signal.SIGKILL
+    partial = tmp_path / "run.mcap.partial"
+    for _ in range(200):  # the orphaned writer finishes on its own, shortly after
+        if partial.read_bytes().endswith(b"\x89MCAP0\r\n"):  # finished: footer and magic
+            break
+        time.sleep(0.05)
+    run = read_run(partial, allow_partial=True)
+    assert not run.complete
+    # everything sent before the last flush point (5 s) is there
+    assert len(run.state["a1"]) >= 200
+    assert run.events["text"].tolist()[-1].startswith("run aborted: the run's process ended")
