@@ -15,7 +15,9 @@ What is compared (issue 11), for each controller, within this one run:
 The ratio loop / bare is what to read, not the seconds: the two sides are interleaved (per
 repeat: bare, long, short for every controller in turn) and each figure is the best of
 ``--repeats``, so a machine shared with other work changes both sides alike. CPU-time ratios are
-printed too (they differ from the wall-clock ones where work leaves the stepping thread).
+printed too: CPU of this process plus its waited-for children, so the log writer's process
+(coordland/log/background.py) counts; they differ from the wall-clock ones by the work that runs
+beside the stepping process rather than in it.
 Target (issue 11): every ratio <= 1.5, and rmnc-mimetic's loop <= 2x plain rmnc's.
 
     .venv/bin/python benchmarks/bench_loop.py [--repeats 3] [--short-s 20]
@@ -52,10 +54,16 @@ class Timing:
     cpu_s: float
 
 
+def cpu_s() -> float:
+    """CPU seconds of this process and of its waited-for children (the log writer's child)."""
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
+
+
 def _timed(fn) -> tuple[Timing, object]:
-    w0, c0 = time.perf_counter(), time.process_time()
+    w0, c0 = time.perf_counter(), cpu_s()
     value = fn()
-    return Timing(time.perf_counter() - w0, time.process_time() - c0), value
+    return Timing(time.perf_counter() - w0, cpu_s() - c0), value
 
 
 def loop_run(
