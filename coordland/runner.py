@@ -17,6 +17,7 @@ import numpy as np
 from coordland import geo
 from coordland import props as P
 from coordland import vehicle as V
+from coordland.blas import single_blas_thread
 from coordland.controllers.allocation.allocator import (
     AllocatorConfig,
     PitchAllocator,
@@ -183,7 +184,7 @@ def run_scenario(
     options: RunOptions,
 ) -> RunResult:
     """Fly a scenario to its end and write its MCAP log to ``options.out_path``."""
-    with _quiet_stdout():
+    with _quiet_stdout(), single_blas_thread():  # serial loop, small matrices (coordland/blas.py)
         return _run_scenario(scenario, make_controller, controller_name, options)
 
 
