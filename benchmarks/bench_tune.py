@@ -11,8 +11,9 @@ each time through ``coordland.tuning.driver.tune`` with one generation into a fr
 directory, so the figure includes the batch isolation, cache and checkpoint, not just the
 flights. The extrapolation assumes (printed with the result): every evaluation costs what the
 1-worker mean did here; no cache hits (NSGA-II eliminates duplicate offspring); one Dask
-worker thread per core, each as fast as one core here, plus the measured start-up of the child
-interpreter each Dask task runs its job in; and generational NSGA-II, so a generation of 70
+worker thread per core, each as fast as one core here, plus the measured start-up of a Dask
+task (a fork of the worker thread's warm zygote, coordland/zygote.py; the fresh interpreter
+per task it replaced is printed beside it); and generational NSGA-II, so a generation of 70
 evaluations on 64 cores takes ceil(70 / 64) = 2 waves of the slowest evaluation.
 """
 
@@ -21,25 +22,43 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 import tempfile
 import time
 from collections import Counter
 from pathlib import Path
 
+from coordland import zygote
 from coordland.batch import isolated_call
 from coordland.paths import jsbsim_root
 from coordland.tuning.config import PAPER_N_GEN, PAPER_POP_SIZE, TuneConfig
 from coordland.tuning.driver import tune
-from coordland.tuning.evaluate import ClosedLoopEvaluator, Evaluator
+from coordland.tuning.evaluate import ClosedLoopEvaluator, EvalJob, Evaluator
 from coordland.tuning.space import parameter_space
 from coordland.tuning.synthetic import SyntheticEvaluator
 
 CLUSTER_CORES = 64
 
 
-def _noop(job: int) -> int:
-    return job
+def start_up_s(controller: str, evaluator: Evaluator) -> tuple[float, float]:
+    """(fresh-interpreter, warm-zygote) seconds of a Dask task that fails right after start."""
+    space = parameter_space(controller)
+    with tempfile.TemporaryDirectory(prefix="bench-tune-") as tmp:
+        jobs = [
+            EvalJob(controller, tuple(space.default), str(Path(tmp) / "missing.toml"), 1,
+                    str(Path(tmp) / f"s{i}.mcap"), str(space.base_params))
+            for i in range(4)
+        ]  # fmt: skip
+        t0 = time.perf_counter()
+        for i in range(2):
+            isolated_call(evaluator, jobs[i], i, 120.0)
+        fresh = (time.perf_counter() - t0) / 2
+        zygote.isolated_call(evaluator, jobs[2], 2, 120.0)  # starts this thread's zygote
+        t0 = time.perf_counter()
+        zygote.isolated_call(evaluator, jobs[3], 3, 120.0)
+        warm = time.perf_counter() - t0
+    return fresh, warm
 
 
 def measure(
@@ -53,6 +72,34 @@ def measure(
         rows = [json.loads(r) for r in (Path(tmp) / "run" / "cache.jsonl").read_text().splitlines()]
         reasons = [r["end_reason"] if r["ok"] else "failed" for r in rows]
     return wall, result.history[0].elapsed_s, reasons
+
+
+def _cpu_s() -> float:
+    t = os.times()  # this process and its waited-for children (the log writer's process)
+    return t.user + t.system + t.children_user + t.children_system
+
+
+def metrics_share(config: TuneConfig) -> tuple[float, float, float, float]:
+    """(flight wall s, flight CPU s, metrics-read wall s, metrics-read CPU s) of one
+    evaluation of the default candidate, flown in this process (the log read back from disk)."""
+    from coordland.controllers.registry import ControllerOptions, controller_factory
+    from coordland.metrics import MetricsConfig, metrics_from_file
+    from coordland.runner import RunOptions, run_scenario
+    from coordland.scenario import load_scenario
+    from coordland.tuning.evaluate import FAIL_G
+
+    scenario = load_scenario(config.scenario, jsbsim_root() / "scripts")
+    make = controller_factory(config.controller, ControllerOptions())
+    with tempfile.TemporaryDirectory(prefix="bench-tune-") as tmp:
+        out = Path(tmp) / "one.mcap"
+        w0, c0 = time.perf_counter(), _cpu_s()
+        run_scenario(
+            scenario, make, config.controller, RunOptions(out, duration_s=config.duration_s)
+        )
+        w1, c1 = time.perf_counter(), _cpu_s()
+        metrics_from_file(out, MetricsConfig(undefined_g=FAIL_G))
+        w2, c2 = time.perf_counter(), _cpu_s()
+    return w1 - w0, c1 - c0, w2 - w1, c2 - c1
 
 
 def main() -> int:
@@ -87,6 +134,14 @@ def main() -> int:
     print(f"  {args.pop} candidates: the NSGA-II initial population of seed 1 (member 0 = default)")
     print(f"  python {sys.version.split()[0]}, {time.strftime('%Y-%m-%d %H:%M')}")
 
+    if not args.synthetic:
+        shares = [metrics_share(config) for _ in range(2)]
+        fw, fc, mw, mc = min(shares, key=lambda x: x[0])
+        print(
+            f"  one evaluation in this process: flight {fw:.2f} s ({fc:.2f} s CPU), metrics read "
+            f"{mw:.2f} s ({mc:.2f} s CPU) = {100 * mw / fw:.0f} % of the flight "
+            f"({100 * mc / fc:.0f} % by CPU; target <= 10 %)"
+        )
     per_eval: dict[int, float] = {}
     for workers in (1, 2):
         wall, eval_s, reasons = measure(config, evaluator, workers)
@@ -101,10 +156,13 @@ def main() -> int:
             print(f"  end reasons: {', '.join(f'{k} x{v}' for k, v in sorted(counts.items()))}")
     print(f"  speed-up with 2 workers: {per_eval[1] / per_eval[2]:.2f}")
 
-    t0 = time.perf_counter()
-    for i in range(3):
-        isolated_call(_noop, i, i, 60.0)
-    startup_s = (time.perf_counter() - t0) / 3
+    # start-up of one Dask task: an evaluation that fails at once (no such scenario) after its
+    # imports; through a fresh interpreter per task (the old way) and through the worker
+    # thread's warm zygote (coordland/zygote.py, what _run_dask submits now)
+    fresh_s, startup_s = start_up_s(args.controller, evaluator)
+    print(
+        f"  Dask task start-up: fresh interpreter {fresh_s:.2f} s, reused zygote {startup_s:.3f} s"
+    )
 
     budget = PAPER_POP_SIZE * PAPER_N_GEN
     t_eval = per_eval[1]
@@ -117,7 +175,7 @@ def main() -> int:
     )
     print(
         f"  {CLUSTER_CORES}-core Dask cluster: {PAPER_N_GEN} generations x {waves} waves x "
-        f"({t_eval:.2f} s + {startup_s:.2f} s child start-up) = {cluster_s / 3600:.1f} h"
+        f"({t_eval:.2f} s + {startup_s:.3f} s task start-up) = {cluster_s / 3600:.1f} h"
     )
     print(
         "  assumptions: every evaluation as long as the 1-worker mean here; no cache hits; one "

@@ -11,9 +11,11 @@ innocent runs included. Here each job runs in a fresh child process instead:
   killed or exceeds ``timeout_s`` (then SIGKILL) fails alone; the others go on.
 * **Dask** (``scheduler="tcp://host:port"``): each job is one task (``pure=False``, key
   ``coordland-batch-<token>-<index>``, ``retries=0``). Inside the Dask worker the task runs the
-  job in a child *interpreter* (``subprocess``, since a Dask worker is a daemonic process and
-  may not fork multiprocessing children), so a JSBSim abort kills that child, not the worker,
-  and is reported as a failed ``Outcome`` of that job only. If a Dask worker itself dies (out of
+  job in a child of a *zygote* (``coordland.zygote``: an interpreter started once per worker
+  thread with the job's modules preloaded, since a Dask worker is a daemonic process and may not
+  fork multiprocessing children), so a JSBSim abort kills that child, not the worker, and is
+  reported as a failed ``Outcome`` of that job only; :func:`isolated_call` (a fresh interpreter
+  per job) is the fallback. If a Dask worker itself dies (out of
   memory, killed), the scheduler re-runs its tasks on other workers up to
   ``distributed.scheduler.allowed-failures`` times (default 3) and then reports ``KilledWorker``
   for that task, which becomes a failed ``Outcome`` of that job only.
@@ -50,6 +52,7 @@ from multiprocessing.connection import Connection, wait
 from pathlib import Path
 from typing import Any, Generic, TypeVar
 
+from coordland import zygote
 from coordland.errors import InputError
 
 J = TypeVar("J")
@@ -389,7 +392,7 @@ def _run_dask(
     token = uuid.uuid4().hex[:12]
     futures = [
         client.submit(
-            isolated_call,
+            zygote.isolated_call,  # isolated_call through a reused, preloaded process
             fn,
             job,
             i,
