@@ -373,7 +373,7 @@ def log_guidance(
             values += [nb in g.dropped, n_lost, nan, nan, nan, nan]  # nothing received yet: null
         else:
             values += [nb in g.dropped, n_lost, msg.t_s, msg.xi_ft, msg.vc_kts, msg.x_m]
-    log.message_encoded(f"/{name}/coordination", t_s, encoder.encode(values), "coordland.Coordination",
+    log.message_row(f"/{name}/coordination", t_s, encoder, values, "coordland.Coordination",
                         COORDINATION_SCHEMA)  # fmt: skip
 
 

@@ -2,7 +2,7 @@
 
 ``BackgroundLogWriter`` has the per-message API of :class:`coordland.log.writer.RunLogWriter`
 (``state``, ``command``, ``touchdown``, ``fix``, ``pose``, ``scene``, ``event``, ``message``,
-``message_encoded``, ``close``, ``abort``, context manager). It forks a child that builds the
+``message_encoded``, ``message_row``, ``close``, ``abort``, context manager). It forks a child that builds the
 real ``RunLogWriter`` and replays the calls, in order, from batches the parent pickles down a
 pipe: the parent's cost per message is appending one tuple to a list (about 0.2 µs, against
 about 6 µs to encode, append and compress it), and the file is the same byte for byte, because
@@ -42,7 +42,7 @@ except ImportError:  # not on Windows (which has no os.fork either)
     fcntl = None  # type: ignore[assignment]
 
 from coordland.errors import InputError
-from coordland.log.writer import RunLogWriter, RunwayDrawing
+from coordland.log.writer import RowEncoder, RunLogWriter, RunwayDrawing
 
 __all__ = ["BackgroundLogWriter", "LogWriter", "open_run_log"]
 
@@ -212,6 +212,17 @@ class BackgroundLogWriter:
     ) -> None:
         self._queue(t_s, ("message_encoded", topic, t_s, data, schema_name, schema))
 
+    def message_row(
+        self,
+        topic: str,
+        t_s: float,
+        encoder: RowEncoder,
+        values: Sequence[Any],
+        schema_name: str,
+        schema: Mapping[str, Any],
+    ) -> None:
+        self._queue(t_s, ("message_row", topic, t_s, encoder, values, schema_name, schema))
+
     # --- the end ---------------------------------------------------------------------------------
     def _end(self, command: tuple[Any, ...]) -> Path:
         if self._status in ("complete", "aborted"):
@@ -300,7 +311,7 @@ def _child_main(cmd: int, rep: int, path: Path, kwargs: dict[str, Any]) -> None:
         methods = {
             name: getattr(log, name)
             for name in ("state", "command", "touchdown", "fix", "pose", "scene", "event",
-                         "message", "message_encoded")
+                         "message", "message_encoded", "message_row")
         }  # fmt: skip
         while True:
             item = _receive(cmd)

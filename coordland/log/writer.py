@@ -506,6 +506,19 @@ class RunLogWriter:
             channel_id = channel.id
         self._append(channel_id, self._epoch_ns + round(t_s * 1e9), data)
 
+    def message_row(
+        self,
+        topic: str,
+        t_s: float,
+        encoder: RowEncoder,
+        values: Sequence[Any],
+        schema_name: str,
+        schema: Mapping[str, Any],
+    ) -> None:
+        """:meth:`message_encoded` of ``encoder.encode(values)``: the encoding is left to the
+        writer (a background writer does it in its own process)."""
+        self.message_encoded(topic, t_s, encoder.encode(values), schema_name, schema)
+
     def _register_generic(self, topic: str, schema_name: str, schema: Mapping[str, Any]) -> int:
         if not _TOPIC_NAME.match(topic):
             raise ValueError(f"topic {topic!r} must start with / and use letters, digits, _ and /")

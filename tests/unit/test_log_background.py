@@ -15,7 +15,7 @@ from coordland.errors import InputError
 from coordland.log import background
 from coordland.log.background import BackgroundLogWriter, open_run_log
 from coordland.log.reader import read_run
-from coordland.log.writer import RunLogWriter, RunwayDrawing
+from coordland.log.writer import RowEncoder, RunLogWriter, RunwayDrawing
 
 pytestmark = pytest.mark.unit
 
@@ -24,6 +24,7 @@ VEHICLES = ("a1", "a2")
 
 def fill(log: RunLogWriter | BackgroundLogWriter, steps: int = 400) -> None:
     """Every kind of call, over 10 s of simulated time (two flush points, several batches)."""
+    row = RowEncoder({"t_s": float, "dropped": bool, "name": str})
     log.scene(0.0, [RunwayDrawing("27", 0.0, 0.0, 270.0, 2000.0, 45.0)])
     log.event(0.0, "INFO", "start", "a1")
     for k in range(steps):
@@ -37,6 +38,8 @@ def fill(log: RunLogWriter | BackgroundLogWriter, steps: int = 400) -> None:
         if k % 4 == 0:
             log.message_encoded("/a1/coordination", t_s, b'{"t_s":%r}' % t_s, "coordland.Coordination",
                                 {"type": "object", "properties": {}})  # fmt: skip
+            log.message_row("/a2/coordination", t_s, row, (t_s, k % 3 == 0, "x"), "coordland.Coordination",
+                            {"type": "object", "properties": {}})  # fmt: skip
         if k % 8 == 0:
             log.fix("a1", t_s, 48.0 + k * 1e-7, 11.0, 520.25)
             log.pose(t_s, [(v, 1.0 * k, 2.0, 3.0, 0.1, 0.2, 0.3) for v in VEHICLES])
