@@ -90,21 +90,35 @@ def forward_jacobian(
         dh_beta = (hi - lo) * (beta * (1.0 - beta))
     w2 = raw["W2"]
     y = h @ w2.T + raw["b2"]
-    a_sum = (gu + gl)[:, None, :] * w2[None, :, :]  # (m, o, H): dy_k / d(b_L)_j
+    # Each block is written straight into its columns of one (m, o, n_params) array, in the
+    # order of RoughNetConfig.raw_shapes: the same products as concatenating the blocks (bit
+    # for bit), a third less time (no temporaries, no copy; issue 11)
+    n_h, n_i = config.n_hidden, config.n_inputs
+    jac = np.empty((m, n_o, theta.shape[0]))
+    hi = n_h * n_i
+    a_sum = jac[:, :, 2 * hi : 2 * hi + n_h]  # b_L: dy_k / d(b_L)_j, shape (m, o, H)
+    np.multiply((gu + gl)[:, None, :], w2[None, :, :], out=a_sum)
     a_up = gu[:, None, :] * w2[None, :, :]  # dy_k / d(net_U)_j
-    blocks = [
-        (a_sum[..., None] * xn[:, None, None, :]).reshape(m, n_o, -1),  # W_L
-        (a_up[..., None] * (sig_dw[None, None] * xn[:, None, None, :])).reshape(m, n_o, -1),  # D_W
-        a_sum,  # b_L
-        a_up * sig_db,  # D_b
-    ]
+    np.multiply(
+        a_sum[..., None], xn[:, None, None, :], out=jac[:, :, :hi].reshape(m, n_o, n_h, n_i)
+    )  # W_L
+    np.multiply(
+        a_up[..., None], sig_dw[None, None] * xn[:, None, None, :],
+        out=jac[:, :, hi : 2 * hi].reshape(m, n_o, n_h, n_i),
+    )  # D_W  # fmt: skip
+    off = 2 * hi + n_h
+    np.multiply(a_up, sig_db, out=jac[:, :, off : off + n_h])  # D_b
+    off += n_h
     if dh_beta is not None:
-        blocks.append(dh_beta[:, None, :] * w2[None, :, :])  # b_beta
+        np.multiply(dh_beta[:, None, :], w2[None, :, :], out=jac[:, :, off : off + n_h])  # b_beta
+        off += n_h
     eye = np.eye(n_o)
-    blocks.append((eye[None, :, :, None] * h[:, None, None, :]).reshape(m, n_o, -1))  # W2
-    blocks.append(np.broadcast_to(eye, (m, n_o, n_o)))  # b2
-    jac = np.concatenate(blocks, axis=2).reshape(m * n_o, -1)
-    return y, jac
+    np.multiply(
+        eye[None, :, :, None], h[:, None, None, :],
+        out=jac[:, :, off : off + n_o * n_h].reshape(m, n_o, n_o, n_h),
+    )  # W2  # fmt: skip
+    jac[:, :, off + n_o * n_h :] = eye  # b2
+    return y, jac.reshape(m * n_o, -1)
 
 
 @dataclass(frozen=True, slots=True)

@@ -1,0 +1,73 @@
+"""The online learner's Jacobian, written in place (issue 11), equals the block-by-block
+concatenation it replaced bit for bit, for every layout: the speed-up changed no number."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from coordland.controllers.rmnc.mimetic import forward_jacobian
+from coordland.controllers.rmnc.network import RoughNetConfig, init_raw, unflatten
+
+pytestmark = pytest.mark.unit
+
+
+def concatenated_jacobian(theta: np.ndarray, xn: np.ndarray, config: RoughNetConfig) -> np.ndarray:
+    """The formula as first written: each parameter block built, then np.concatenate."""
+    raw = unflatten(theta, config)
+    m, n_o = xn.shape[0], config.n_outputs
+    sig_dw = 0.5 * (1.0 + np.tanh(0.5 * raw["D_W"]))
+    sig_db = 0.5 * (1.0 + np.tanh(0.5 * raw["D_b"]))
+    nu = xn @ (raw["W_L"] + np.logaddexp(0.0, raw["D_W"])).T + (
+        raw["b_L"] + np.logaddexp(0.0, raw["D_b"])
+    )
+    nl = xn @ raw["W_L"].T + raw["b_L"]
+    if config.activation == "tanh":
+        fu, fl = np.tanh(nu), np.tanh(nl)
+        du, dl = 1.0 - fu * fu, 1.0 - fl * fl
+    else:
+        fu, fl = 0.5 * (1.0 + np.tanh(0.5 * nu)), 0.5 * (1.0 + np.tanh(0.5 * nl))
+        du, dl = fu * (1.0 - fu), fl * (1.0 - fl)
+    dh_beta = None
+    if config.combination == "average":
+        h, gu, gl = 0.5 * (fu + fl), 0.5 * du, 0.5 * dl
+    else:
+        beta = 0.5 * (1.0 + np.tanh(0.5 * raw["b_beta"]))
+        upper_is_u = fu >= fl
+        hi, lo = np.where(upper_is_u, fu, fl), np.where(upper_is_u, fl, fu)
+        h = beta * hi + (1.0 - beta) * lo
+        cu = np.where(upper_is_u, beta, 1.0 - beta)
+        gu, gl = cu * du, (1.0 - cu) * dl
+        dh_beta = (hi - lo) * (beta * (1.0 - beta))
+    w2 = raw["W2"]
+    a_sum = (gu + gl)[:, None, :] * w2[None, :, :]
+    a_up = gu[:, None, :] * w2[None, :, :]
+    blocks = [
+        (a_sum[..., None] * xn[:, None, None, :]).reshape(m, n_o, -1),
+        (a_up[..., None] * (sig_dw[None, None] * xn[:, None, None, :])).reshape(m, n_o, -1),
+        a_sum,
+        a_up * sig_db,
+    ]
+    if dh_beta is not None:
+        blocks.append(dh_beta[:, None, :] * w2[None, :, :])
+    eye = np.eye(n_o)
+    blocks.append((eye[None, :, :, None] * h[:, None, None, :]).reshape(m, n_o, -1))
+    blocks.append(np.broadcast_to(eye, (m, n_o, n_o)))
+    return np.concatenate(blocks, axis=2).reshape(m * n_o, -1)
+
+
+@pytest.mark.parametrize("combination", ["average", "weighted"])
+@pytest.mark.parametrize("activation", ["tanh", "sigmoid"])
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_in_place_jacobian_is_the_concatenated_one_bit_for_bit(
+    combination: str, activation: str, seed: int
+) -> None:
+    config = RoughNetConfig(n_hidden=5 + seed, activation=activation, combination=combination)  # type: ignore[arg-type]
+    rng = np.random.default_rng(seed)
+    theta = init_raw(config, rng) * (1.0 + seed)
+    xn = rng.normal(size=(37 + seed, config.n_inputs))
+    _, jac = forward_jacobian(theta, xn, config)
+    ref = concatenated_jacobian(theta, xn, config)
+    assert jac.shape == ref.shape and jac.flags["C_CONTIGUOUS"]
+    assert np.array_equal(jac, ref)
+    assert np.array_equal(np.signbit(jac), np.signbit(ref))  # even the zeros' signs
