@@ -164,8 +164,9 @@ def main() -> None:
                 keep((c, "bare"), bare_t)
                 span_s[c] = sim_end - args.short_s
                 print(
-                    f"  repeat {r + 1}/{args.repeats} {c:13s} long {long_t.wall_s:6.2f} s, "
-                    f"short {short_t.wall_s:5.2f} s, bare {bare_t.wall_s:5.2f} s",
+                    f"  repeat {r + 1}/{args.repeats} {c:13s} long {long_t.wall_s:6.2f} s "
+                    f"({long_t.cpu_s:6.2f} CPU), short {short_t.wall_s:5.2f} s "
+                    f"({short_t.cpu_s:5.2f}), bare {bare_t.wall_s:5.2f} s ({bare_t.cpu_s:5.2f})",
                     flush=True,
                 )
     print(

@@ -425,7 +425,7 @@ def _apply(f: Flight, cmd: PitchCommand, raw: list[float], t_s: float, dt_s: flo
     b = pitch_effectiveness(
         m.coefficients["Cm_de"], max(raw[V.I_QBAR], 1.0), m.wing_area_ft2, m.chord_ft,
         max(raw[V.I_THRUST], 0.0), m.nozzle_arm_ft, -m.nozzle_z_above_ft, math.radians(raw[V.I_TVC]),
-    )  # fmt: skip
+    ).tolist()  # the same two floats, cheaper for the allocator to take than an array  # fmt: skip
     request = (cmd.elevator_deg, cmd.tvc_deg)
     if cmd.dcm is None:
         a = f.allocator.honour(request, b, dt_s)
