@@ -23,7 +23,10 @@ from coordland.controllers.allocation.allocator import (
     PitchAllocator,
     control_moment,
 )
-from coordland.controllers.allocation.effectiveness import pitch_effectiveness
+from coordland.controllers.allocation.effectiveness import (
+    pitch_effectiveness,
+    pitch_effectiveness_pair,
+)
 from coordland.controllers.base import Controller, Observation, PitchCommand, References
 from coordland.coordination import Coordinator, Guidance
 from coordland.errors import InputError
@@ -422,10 +425,16 @@ def _apply(f: Flight, cmd: PitchCommand, raw: list[float], t_s: float, dt_s: flo
     if f.allocator is None:
         f.allocator = PitchAllocator(allocator_config(m))
         f.allocator.reset(raw[V.I_ELEV], raw[V.I_TVC])
-    b = pitch_effectiveness(
+        pitch_effectiveness(  # InputError for a model the formula cannot use (area, arm <= 0)
+            m.coefficients["Cm_de"], max(raw[V.I_QBAR], 1.0), m.wing_area_ft2, m.chord_ft,
+            max(raw[V.I_THRUST], 0.0), m.nozzle_arm_ft, -m.nozzle_z_above_ft, math.radians(raw[V.I_TVC]),
+        )  # fmt: skip
+    # raw is finite (_check_state) and the model was checked when this flight's allocator was
+    # made (the checked form below, once): the unchecked form, same numbers
+    b = pitch_effectiveness_pair(
         m.coefficients["Cm_de"], max(raw[V.I_QBAR], 1.0), m.wing_area_ft2, m.chord_ft,
         max(raw[V.I_THRUST], 0.0), m.nozzle_arm_ft, -m.nozzle_z_above_ft, math.radians(raw[V.I_TVC]),
-    ).tolist()  # the same two floats, cheaper for the allocator to take than an array  # fmt: skip
+    )  # fmt: skip
     request = (cmd.elevator_deg, cmd.tvc_deg)
     if cmd.dcm is None:
         a = f.allocator.honour(request, b, dt_s)

@@ -85,6 +85,8 @@ class AllocatorConfig:
 
 
 def _is_number(x: object) -> bool:
+    if type(x) is float:  # the usual case, decided without the isinstance chain
+        return True
     return isinstance(x, int | float | np.floating | np.integer) and not isinstance(x, bool)
 
 
@@ -191,6 +193,10 @@ def solve_box_wls(
 
 def _pair(name: str, value: Sequence[float] | np.ndarray) -> tuple[float, float]:
     """Two finite floats from a length-2 sequence, or InputError naming ``name``."""
+    if type(value) is tuple and len(value) == 2:  # the per-step case: two finite floats
+        x, y = value
+        if type(x) is float and type(y) is float and math.isfinite(x) and math.isfinite(y):
+            return x, y
     try:
         if isinstance(value, np.ndarray):
             if value.shape != (2,):

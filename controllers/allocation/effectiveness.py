@@ -116,5 +116,24 @@ def pitch_effectiveness(
     arm = _positive("nozzle_arm_ft", nozzle_arm_ft)
     z_e = _finite("nozzle_z_ft", nozzle_z_ft)
     d = _finite("tvc_rad", tvc_rad)
-    dm_dtvc_lbsft = -t * (arm * math.cos(d) + z_e * math.sin(d))
-    return np.array([cm_de, dm_dtvc_lbsft / (qbar * area * chord)], dtype=float)
+    return np.array(pitch_effectiveness_pair(cm_de, qbar, area, chord, t, arm, z_e, d), dtype=float)
+
+
+def pitch_effectiveness_pair(
+    cm_de_per_rad: float,
+    qbar_psf: float,
+    wing_area_ft2: float,
+    chord_ft: float,
+    thrust_lbs: float,
+    nozzle_arm_ft: float,
+    nozzle_z_ft: float,
+    tvc_rad: float,
+) -> tuple[float, float]:
+    """:func:`pitch_effectiveness` as two floats, **without its input checks**: for a caller
+    whose inputs are floats already known to be finite, with ``qbar_psf``, ``wing_area_ft2``,
+    ``chord_ft`` and ``nozzle_arm_ft`` > 0 (the runner: the model is checked when loaded and
+    the state every step). The same formula, so the same numbers; about a fifth of the cost."""
+    dm_dtvc_lbsft = -thrust_lbs * (
+        nozzle_arm_ft * math.cos(tvc_rad) + nozzle_z_ft * math.sin(tvc_rad)
+    )
+    return cm_de_per_rad, dm_dtvc_lbsft / (qbar_psf * wing_area_ft2 * chord_ft)
