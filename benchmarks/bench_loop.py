@@ -13,8 +13,9 @@ What is compared (issue 11), for each controller, within this one run:
   ``fdm.run()`` is timed.
 
 The ratio loop / bare is what to read, not the seconds: the two sides are interleaved (per
-repeat: bare, long, short for every controller in turn) and each figure is the best of
-``--repeats``, so a machine shared with other work changes both sides alike. CPU-time ratios are
+repeat: long, short, bare for every controller in turn), the ratio of each repeat is taken from
+its three adjacent measurements and the median over ``--repeats`` is printed (with the ratio of
+the best times beside it), so a machine shared with other work changes both sides alike. CPU-time ratios are
 printed too: CPU of this process plus its waited-for children, so the log writer's process
 (coordland/log/background.py) counts; they differ from the wall-clock ones by the work that runs
 beside the stepping process rather than in it.
@@ -29,6 +30,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import os
+import statistics
 import sys
 import tempfile
 import time
@@ -138,16 +140,8 @@ def main() -> None:
         raise SystemExit(f"unknown controller(s) {unknown}; valid: {', '.join(CONTROLLERS)}")
     scripts = REPO_ROOT / "scripts"
     scenario = load_scenario(resolve_scenario_path(None, scripts), scripts)
-    best: dict[tuple[str, str], Timing] = {}
+    rows: dict[str, list[tuple[Timing, Timing, Timing]]] = {c: [] for c in controllers}
     span_s: dict[str, float] = {}
-
-    def keep(key: tuple[str, str], t: Timing) -> None:
-        old = best.get(key)
-        best[key] = Timing(
-            min(t.wall_s, old.wall_s) if old else t.wall_s,
-            min(t.cpu_s, old.cpu_s) if old else t.cpu_s,
-        )
-
     with tempfile.TemporaryDirectory(prefix="bench-loop-") as tmp:
         for r in range(args.repeats):
             for c in controllers:
@@ -159,9 +153,7 @@ def main() -> None:
                 )
                 with quiet_stdout():
                     bare_t = bare_steps(scenario, args.short_s, ends)
-                keep((c, "long"), long_t)
-                keep((c, "short"), short_t)
-                keep((c, "bare"), bare_t)
+                rows[c].append((long_t, short_t, bare_t))
                 span_s[c] = sim_end - args.short_s
                 print(
                     f"  repeat {r + 1}/{args.repeats} {c:13s} long {long_t.wall_s:6.2f} s "
@@ -171,22 +163,30 @@ def main() -> None:
                 )
     print(
         f"\nbench_loop: default scenario, 3 vehicles, logging on; window {args.short_s:g} s .. end "
-        f"of mission; best of {args.repeats}, interleaved"
+        f"of mission; {args.repeats} interleaved repeats"
+    )
+    print(
+        "ratio: median over the repeats of (long - short) / bare, each repeat's three runs "
+        "adjacent in time; best: (best long - best short) / best bare"
     )
     print(
         f"{'controller':13s} {'window s':>8s} {'bare ms/s':>9s} {'loop ms/s':>9s} "
-        f"{'ratio':>6s} {'cpu ratio':>9s}"
+        f"{'ratio':>6s} {'best':>6s} {'cpu ratio':>9s}"
     )
     loop_ms: dict[str, float] = {}
     for c in controllers:
         span = span_s[c]
-        lw = best[(c, "long")].wall_s - best[(c, "short")].wall_s
-        lc = best[(c, "long")].cpu_s - best[(c, "short")].cpu_s
-        bw, bc = best[(c, "bare")].wall_s, best[(c, "bare")].cpu_s
-        loop_ms[c] = 1e3 * lw / span
+        wall = [(lt.wall_s - st.wall_s) / bt.wall_s for lt, st, bt in rows[c]]
+        cpu = [(lt.cpu_s - st.cpu_s) / bt.cpu_s for lt, st, bt in rows[c]]
+        loop_w = statistics.median(lt.wall_s - st.wall_s for lt, st, _ in rows[c])
+        bare_w = statistics.median(bt.wall_s for _, _, bt in rows[c])
+        best = (
+            min(lt.wall_s for lt, _, _ in rows[c]) - min(st.wall_s for _, st, _ in rows[c])
+        ) / min(bt.wall_s for _, _, bt in rows[c])
+        loop_ms[c] = 1e3 * loop_w / span
         print(
-            f"{c:13s} {span:8.1f} {1e3 * bw / span:9.2f} {loop_ms[c]:9.2f} "
-            f"{lw / bw:6.2f} {lc / bc:9.2f}"
+            f"{c:13s} {span:8.1f} {1e3 * bare_w / span:9.2f} {loop_ms[c]:9.2f} "
+            f"{statistics.median(wall):6.2f} {best:6.2f} {statistics.median(cpu):9.2f}"
         )
     if "rmnc" in loop_ms and "rmnc-mimetic" in loop_ms:
         print(
