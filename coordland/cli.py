@@ -9,10 +9,19 @@ import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from coordland import __version__
-from coordland.argtypes import nonnegative_float, positive_float, positive_int, seed
+from coordland.argtypes import (
+    duration_s,
+    file_stem,
+    int_in,
+    nonnegative_float,
+    positive_int,
+    seed,
+)
 from coordland.errors import InputError
+from coordland.log.lock import KEPT_NOTE, move_aside_stale
 
 
 class _Parser(argparse.ArgumentParser):
@@ -99,8 +108,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--seed", type=seed, default=2, help="random seed (default: 2)")
     run.add_argument(
-        "--name", default=None, help="log file stem (default: SCENARIO_CONTROLLER_sSEED)"
-    )
+        "--name", type=file_stem, default=None,
+        help="log file stem (default: SCENARIO_CONTROLLER_sSEED)",
+    )  # fmt: skip
     run.add_argument(
         "--params", type=Path, default=None, metavar="FILE", help="controller parameter file"
     )
@@ -108,7 +118,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--weights", type=Path, default=None, metavar="FILE", help="trained network (rmnc)"
     )
     run.add_argument(
-        "--duration", type=positive_float, default=None, metavar="S", help="time limit override (s)"
+        "--duration", type=duration_s, default=None, metavar="S", help="time limit override (s)"
     )
     add_progress_flag(run)
     run.add_argument(
@@ -154,11 +164,15 @@ def build_parser() -> argparse.ArgumentParser:
         "--out", type=Path, required=True, metavar="WEIGHTS", help="weights file (.json)"
     )
     tr.add_argument(
-        "--hidden", type=positive_int, default=12, help="rough neurons in the hidden layer (12)"
+        "--hidden",
+        type=int_in(1, 1000, "rough neurons"),
+        default=12,
+        help="rough neurons in the hidden layer (12)",
     )
     tr.add_argument("--combination", choices=("average", "weighted"), default="average",
                     help="combine upper/lower neurons by averaging (paper) or a trained weight")  # fmt: skip
-    tr.add_argument("--epochs", type=positive_int, default=300, help="maximum LM epochs (300)")
+    tr.add_argument("--epochs", type=int_in(1, 100_000, "LM epochs"), default=300,
+                    help="maximum LM epochs (300)")  # fmt: skip
     tr.add_argument("--seed", type=seed, default=2)
     add_progress_flag(tr)
     tr.set_defaults(func=cmd_train)
@@ -177,14 +191,19 @@ def build_parser() -> argparse.ArgumentParser:
     cmp.set_defaults(func=cmd_compare)
 
     mc = sub.add_parser(
-        "mc", help="batch Monte Carlo under dispersed wind and turbulence",
-        description="Fly a scenario RUNS times, each with its own seed, wind (uniform speed up to "
-        "--wind-max-kts, uniform direction) and optional Milspec turbulence, each run isolated in "
-        "its own process (a JSBSim abort costs one run), on a local pool or a Dask cluster. Writes "
-        "DIR/runs/*.mcap, DIR/mc_runs.csv (scored from each log) and DIR/mc_summary.json.",
+        "mc", help="Monte Carlo campaigns: dispersions, faults, paired controllers, resume",
+        description="Fly a campaign (--campaign FILE: controllers, runs, seed, [dispersions], "
+        "[[faults]]; docs/montecarlo.md), every controller on the same draws, each run isolated in "
+        "its own process, on a local pool or a Dask cluster. Without --campaign the flags below "
+        "make a one-controller campaign with a uniform wind up to --wind-max-kts. Writes "
+        "DIR/runs/CONTROLLER/mc_KKKK.mcap, DIR/mc_runs.csv and .parquet, DIR/mc_summary.json and "
+        "PNG figures. Exit 0: every run flown; 1: some run could not be flown; 2: bad input.",
     )  # fmt: skip
     mc.add_argument("scenario", nargs="?", default=None)
-    mc.add_argument("--runs", type=positive_int, required=True)
+    mc.add_argument(
+        "--campaign", default=None, metavar="FILE", help="campaign TOML (scripts/campaigns/*.toml)"
+    )
+    mc.add_argument("--runs", type=positive_int, default=None)
     mc.add_argument("--controller", default=None, choices=sorted(CONTROLLERS), metavar="NAME",
                     help="default: the scenario's controller")  # fmt: skip
     mc.add_argument("--params", default=None, metavar="FILE")
@@ -194,7 +213,7 @@ def build_parser() -> argparse.ArgumentParser:
     mc.add_argument(
         "--wind-max-kts", type=nonnegative_float, default=10.0, help="steady wind up to this (10)"
     )
-    mc.add_argument("--turbulence", type=int, default=0, metavar="SEVERITY",
+    mc.add_argument("--turbulence", type=int_in(0, 7, "Milspec severity"), default=0, metavar="SEVERITY",
                     help="Milspec turbulence severity 0 (off) .. 7 (0)")  # fmt: skip
     mc.add_argument("--turbulence-wind-kts", type=nonnegative_float, default=15.0,
                     help="wind at 20 ft that scales the turbulence (15)")  # fmt: skip
@@ -202,6 +221,8 @@ def build_parser() -> argparse.ArgumentParser:
     mc.add_argument(
         "--scheduler", default=None, metavar="tcp://HOST:PORT", help="run on a Dask cluster"
     )
+    mc.add_argument("--resume", action="store_true",
+                    help="continue the campaign in DIR (after a kill): done runs are kept")  # fmt: skip
     add_progress_flag(mc)
     mc.set_defaults(func=cmd_mc)
 
@@ -216,41 +237,26 @@ def build_parser() -> argparse.ArgumentParser:
     )  # fmt: skip
     add_tune_arguments(tune)
     tune.set_defaults(func=tune_from_args)
+
+    from coordland.reproduce.command import add_reproduce_arguments, reproduce_from_args
+
+    rep = sub.add_parser(
+        "reproduce", help="the paper's pipeline end to end: tune, train, tune, campaign, report",
+        description="Tune the fuzzy teacher (NSGA-II), train the R-MNC on its flights (Levenberg-"
+        "Marquardt), tune the SMC, fly a paired Monte Carlo campaign (calm, moderate turbulence, "
+        "a stuck TVC nozzle) and write DIR/report.md with the claims table, the Table 2 table and "
+        "the figures. Stages are checkpointed: --resume continues an interrupted run.",
+    )  # fmt: skip
+    add_reproduce_arguments(rep)
+    add_progress_flag(rep)
+    rep.set_defaults(func=reproduce_from_args)
     return parser
 
 
 def cmd_mc(args: argparse.Namespace) -> int:
-    from coordland.montecarlo import McConfig, format_summary, monte_carlo
+    from coordland.montecarlo.command import mc_main
 
-    if args.workers < 1:
-        raise InputError(f"--workers must be >= 1, got {args.workers}")
-    for flag in ("params", "weights"):
-        value = getattr(args, flag)
-        if value is not None and not Path(value).is_file():
-            raise InputError(f"--{flag} {value}: file not found")
-    config = McConfig(
-        runs=args.runs, scenario=args.scenario, seed=args.seed,
-        wind_max_kts=args.wind_max_kts, turbulence_severity=args.turbulence,
-        turbulence_wind_kts=args.turbulence_wind_kts, workers=args.workers, scheduler=args.scheduler,
-        params=str(Path(args.params).resolve()) if args.params else None,
-        weights=str(Path(args.weights).resolve()) if args.weights else None,
-    )  # fmt: skip
-    from coordland.controllers.registry import ControllerOptions, controller_factory
-    from coordland.paths import jsbsim_root
-    from coordland.scenario import load_scenario, resolve_scenario_path
-
-    root = jsbsim_root()  # validate everything here, before any child starts
-    scenario_path = resolve_scenario_path(args.scenario, root / "scripts")
-    controller = args.controller or load_scenario(scenario_path, root / "scripts").controller
-    controller_factory(controller, ControllerOptions(
-        Path(config.params) if config.params else None, Path(config.weights) if config.weights else None
-    ))  # fmt: skip
-    config = dataclasses.replace(config, scenario=str(scenario_path), controller=controller)
-    out_dir = _out_dir(args.out).resolve()
-    summary = monte_carlo(config, out_dir)
-    print(format_summary(summary))
-    print(f"wrote {out_dir / 'mc_runs.csv'} and {out_dir / 'mc_summary.json'}")
-    return 0
+    return mc_main(args)
 
 
 def cmd_metrics(args: argparse.Namespace) -> int:
@@ -311,6 +317,9 @@ def cmd_compare(args: argparse.Namespace) -> int:
     out_dir = _out_dir(args.out)
     makers = {n: controller_factory(n, ControllerOptions()) for n in names}
     paths = {n: out_dir / f"{scenario.name}_{n}_s{args.seed}.mcap" for n in names}
+    for p in paths.values():  # a .partial of a dead process is moved aside (and said so)
+        if not p.exists():
+            move_aside_stale(p.with_name(p.name + ".partial"))
     for p in paths.values():
         if p.exists() or p.with_name(p.name + ".partial").exists():
             raise InputError(f"{p} exists; refusing to overwrite it (choose another --out)")
@@ -341,10 +350,12 @@ def cmd_run(args: argparse.Namespace) -> int:
     args.controller = args.controller or scenario.controller
     make = controller_factory(args.controller, ControllerOptions(args.params, args.weights))
     out_dir = _out_dir(args.out)
-    stem = args.name or f"{scenario.name}_{args.controller}_s{args.seed}"
+    stem = args.name if args.name is not None else f"{scenario.name}_{args.controller}_s{args.seed}"
     if not stem or "/" in stem or stem.startswith("."):
         raise InputError(f"--name {stem!r}: must be a plain file stem")
     out_path = out_dir / f"{stem}.mcap"
+    if not out_path.exists():  # a .partial of a dead process is moved aside (and said so)
+        move_aside_stale(out_path.with_name(out_path.name + ".partial"))
     for existing in (out_path, out_path.with_name(out_path.name + ".partial")):
         if existing.exists():
             raise InputError(
@@ -362,7 +373,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     png = out_path.with_suffix(".png")
     if args.plot and png.exists():
         raise InputError(f"{png} exists; refusing to overwrite it")
-    result = run_scenario(scenario, make, args.controller, options)
+    result = _fly(run_scenario, scenario, make, args.controller, options)
     run = read_run(result.path)
     metrics = compute_metrics(run)
     if args.json:
@@ -371,16 +382,46 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(f"run: {result.path}  end: {result.end_reason}  simulated {result.sim_time_s:.1f} s")
         print(run_summary(metrics))
     if args.plot:
+        from coordland.atomic import atomic_paths
         from coordland.plots import plot_run
 
-        print(f"wrote {plot_run(run, png)}")
+        with atomic_paths([png]) as (png_tmp,):  # never a half-written figure
+            plot_run(run, png_tmp)
+        print(f"wrote {png}")
     if args.check and not all(v.landed for v in metrics.vehicles.values()):
         return 1
     return 0
 
 
+def _fly(run_scenario: Any, scenario: Any, make: Any, controller: str, options: Any) -> Any:
+    """``run_scenario``, with a write error (full disk, file system gone read-only) as one line
+    saying what is kept: the chunks flushed before it, in NAME.mcap.partial."""
+    from coordland.atomic import WRITE_ERRNOS, describe_write_error
+
+    partial = options.out_path.with_name(options.out_path.name + ".partial")
+    try:
+        return run_scenario(scenario, make, controller, options)
+    except OSError as exc:
+        if exc.errno not in WRITE_ERRNOS:
+            raise
+        kept = (
+            f"; what was written before is kept in {partial} (read it with --allow-partial)"
+            if partial.exists() and partial.stat().st_size > 0
+            else ""
+        )
+        raise InputError(describe_write_error(exc, partial) + kept) from None
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    from coordland.signals import sigterm_as_interrupt
+
+    with sigterm_as_interrupt():
+        return _main(argv)
+
+
+def _main(argv: Sequence[str] | None) -> int:
     parser = build_parser()
+    args = None
     try:
         try:
             args = parser.parse_args(argv)
@@ -393,9 +434,22 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BrokenPipeError:  # e.g. `coordland metrics RUN.mcap | head`
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
-    except KeyboardInterrupt:
-        sys.stderr.write("coordland: interrupted\n")
-        return 130
+    except OSError as exc:  # a write the disk refused (full, read-only, ...): one line, exit 2
+        from coordland.atomic import WRITE_ERRNOS, describe_write_error
+
+        if exc.errno not in WRITE_ERRNOS:
+            raise
+        out = getattr(args, "out", None)  # a write error without a file name: say which output
+        where = exc.filename or (f"a file in --out {out}" if out is not None else None)
+        sys.stderr.write(f"coordland: error: {describe_write_error(exc, where)}\n")
+        return 2
+    except KeyboardInterrupt as exc:
+        from coordland.signals import EXIT_SIGINT, EXIT_SIGTERM, Terminated
+
+        kept = [n for n in getattr(exc, "__notes__", []) if n.startswith(KEPT_NOTE)]
+        what = "terminated (SIGTERM)" if isinstance(exc, Terminated) else "interrupted"
+        sys.stderr.write(f"coordland: {'; '.join([what, *kept[:1]])}\n")
+        return EXIT_SIGTERM if isinstance(exc, Terminated) else EXIT_SIGINT
 
 
 if __name__ == "__main__":

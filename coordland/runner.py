@@ -4,6 +4,7 @@ vehicle's controller stepped at the controller rate, everything written to one M
 from __future__ import annotations
 
 import contextlib
+import functools
 import math
 import os
 import sys
@@ -30,6 +31,7 @@ from coordland.controllers.allocation.effectiveness import (
 from coordland.controllers.base import Controller, Observation, PitchCommand, References
 from coordland.coordination import Coordinator, Guidance
 from coordland.errors import InputError
+from coordland.hooks import RunHooks
 from coordland.log.background import LogWriter, open_run_log
 from coordland.log.writer import RowEncoder, RunwayDrawing
 from coordland.model import VehicleModel
@@ -48,7 +50,8 @@ FIX_PERIOD_S = 0.2  # /V/fix at 5 Hz: enough for the Map panel
 TF_PERIOD_S = 0.05  # /tf at 20 Hz: smooth 3D panel
 
 STATUS_FLYING = "flying"
-END_REASONS = ("landed", "crash", "divergence", "envelope exit", "time limit")
+#: "off runway": on its wheels and slowed, but the touchdown or the roll-out left the paved lane
+END_REASONS = ("landed", "crash", "off runway", "divergence", "envelope exit", "time limit")
 
 
 @dataclass(frozen=True, slots=True)
@@ -61,6 +64,8 @@ class RunOptions:
     #: JSBSim properties set on every vehicle after trim (wind, turbulence of a Monte Carlo run);
     #: each must exist in the loaded model, else InputError
     properties: tuple[tuple[str, float], ...] = ()
+    #: Per-run changes (dispersions, faults) at fixed points of the loop (coordland.hooks)
+    hooks: RunHooks | None = None
 
 
 @dataclass(slots=True)
@@ -72,12 +77,15 @@ class Flight:
     status: str = STATUS_FLYING
     reason: str = ""
     touchdown_t_s: float | None = None
+    off_runway: str = ""  # why the touchdown point was off the runway ("" on it)
     ground_since_s: float | None = None
     raw: list[float] = field(default_factory=list)  # the state read at the last controller step
     allocator: PitchAllocator | None = None
     command: tuple = ()  # the /V/command values of the last controller step
     coordination_encoder: RowEncoder | None = None
     guidance: Guidance | None = None  # the coordination layer's last references (held)
+    sense: Callable[[Observation], Observation] | None = None  # sensor model (coordland.hooks)
+    thrust_commanded: bool = False  # the controller, not the autothrottle, sets the throttles
 
 
 @dataclass(frozen=True, slots=True)
@@ -204,15 +212,21 @@ def _run_scenario(
     ctrl_dt = 1.0 / scenario.controller_rate_hz
     lanes = scenario.lanes()
     flights: list[Flight] = []
+    hooks = options.hooks
     for i, spec in enumerate(scenario.vehicles):
+        prepare = functools.partial(hooks.prepare, i) if hooks is not None else None
         veh = V.Vehicle(
-            spec.name, spec.script, root, lanes[spec.name], fdm_dt, jsbsim_seed(options.seed, i)
-        )
+            spec.name, spec.script, root, lanes[spec.name], fdm_dt, jsbsim_seed(options.seed, i),
+            prepare,
+        )  # fmt: skip
         for name, value in options.properties:
             veh.set_existing(name, value)
+        if hooks is not None:
+            hooks.after_trim(i, veh)
         ctrl = make_controller()
         ctrl.reset(veh.model, options.seed)
-        flights.append(Flight(veh, ctrl))
+        sense = functools.partial(hooks.sense, i) if hooks is not None else None
+        flights.append(Flight(veh, ctrl, sense=sense))
     env = scenario.envelope
     duration = options.duration_s if options.duration_s is not None else scenario.duration_s
     n_steps = int(round(duration * scenario.fdm_rate_hz))
@@ -262,6 +276,8 @@ def _run_scenario(
                 active = [f for f in flights if f.status == STATUS_FLYING]
                 if not active:
                     break
+                if hooks is not None:
+                    hooks.step(t_s, [f.vehicle for f in flights], log)
                 _control_step(
                     flights, active, coordinator, log, t_s, ctrl_dt, k % fix_every == 0, env,
                     k % coord_every == 0,
@@ -332,7 +348,8 @@ def _control_step(
             continue
         veh, raw, g = f.vehicle, f.raw, f.guidance
         refs = references(raw, veh.alpha_trim_deg, g)
-        cmd = f.controller.step(observation(raw, ctrl_dt, refs))
+        obs = observation(raw, ctrl_dt, refs)
+        cmd = f.controller.step(obs if f.sense is None else f.sense(obs))
         if not _finite_command(cmd):
             _finish(f, "divergence", f"controller returned a non-finite command {cmd}", log, t_s)
             continue
@@ -415,6 +432,9 @@ def _apply(f: Flight, cmd: PitchCommand, raw: list[float], t_s: float, dt_s: flo
     """Send a controller's request through the allocator to the actuators (baseline: to JSBSim's
     own autoland), and keep the /V/command record of what was asked and what was given."""
     veh = f.vehicle
+    if cmd.thrust_lbs is not None or f.thrust_commanded:  # u = [F, M]: the engines (Eq. 16)
+        veh.command_thrust(cmd.thrust_lbs)
+        f.thrust_commanded = cmd.thrust_lbs is not None
     if cmd.elevator_deg is None or cmd.tvc_deg is None:
         veh.command_pitch(None, None)
         e, t = raw[V.I_ELEV], raw[V.I_TVC]
@@ -511,7 +531,11 @@ def _check_state(
         if f.ground_since_s is None:
             f.ground_since_s = t_s
         if t_s - f.ground_since_s >= ON_GROUND_S and raw[V.I_VG] * V.FPS_TO_KTS < SLOWED_KTS:
-            _finish(f, "landed", f"on the runway below {SLOWED_KTS:g} kt", log, t_s)
+            off = f.off_runway or geo.off_runway(f.vehicle.lane, raw[V.I_X], raw[V.I_Y])
+            if off:  # never "landed: on the runway" for a touchdown in the grass
+                _finish(f, "off runway", f"stopped below {SLOWED_KTS:g} kt, {off}", log, t_s)
+            else:
+                _finish(f, "landed", f"on the runway below {SLOWED_KTS:g} kt", log, t_s)
             return
     _check_envelope(f, raw, env, log, t_s)
 
@@ -527,6 +551,10 @@ def _touchdown(f: Flight, env: dict[str, float], log: LogWriter, t_s: float) -> 
     )
     log.event(t_s, "INFO", f"touchdown: sink {sink:.2f} ft/s, {raw[V.I_X]:.0f} m past threshold, "
               f"{raw[V.I_Y]:+.1f} m from centreline", veh.name)  # fmt: skip
+    off = geo.off_runway(veh.lane, raw[V.I_X], raw[V.I_Y])
+    if off:
+        f.off_runway = f"touched down {off}"
+        log.event(t_s, "WARNING", f"touchdown off the runway: {off}", veh.name)
     if sink > env["max_sink_rate_fps"]:
         _finish(f, "crash", f"excessive sink rate {sink:.1f} ft/s at touchdown", log, t_s)
 
