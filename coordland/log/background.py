@@ -25,9 +25,11 @@ Used where ``os.fork`` exists (Linux, macOS) and the environment variable
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import pickle
+import select
 import signal
 import struct
 import sys
@@ -42,6 +44,7 @@ except ImportError:  # not on Windows (which has no os.fork either)
     fcntl = None  # type: ignore[assignment]
 
 from coordland.errors import InputError
+from coordland.log import lock
 from coordland.log.writer import RowEncoder, RunLogWriter, RunwayDrawing
 
 __all__ = ["BackgroundLogWriter", "LogWriter", "open_run_log"]
@@ -173,6 +176,12 @@ class BackgroundLogWriter:
                 self._status = "failed"
                 self._reap()
                 raise InputError(f"run log {self.path}: its writer process died") from None
+        if select.select([self._rep], [], [], 0.0)[0]:  # the child refused a call: raise it here
+            reply = _receive(self._rep)
+            if reply is None:
+                self._status = "failed"
+                self._reap()
+            _raise(reply, f"run log {self.path}: its writer process died")
 
     def state(self, vehicle: str, t_s: float, values: Sequence[float | bool]) -> None:
         self._queue(t_s, ("state", vehicle, t_s, values))
@@ -229,13 +238,27 @@ class BackgroundLogWriter:
             return self.path if self._status == "complete" else self.partial_path
         if self._status != "open":
             raise InputError(f"run log {self.path}: its writer process died")
+        pending: Exception | None = None
         try:
-            self._send_batch()
+            self._send_batch()  # may raise what the child refused in the last batch
+        except (OSError, ValueError, InputError) as exc:
+            pending = exc
+            command = ("abort", f"{type(exc).__name__}: {exc}")  # the run did not end cleanly
+        if self._status != "open":  # the child died
+            raise (
+                pending
+                if pending is not None
+                else InputError(f"run log {self.path}: its writer process died")
+            )
+        try:
             _send(self._cmd, command)
         except BrokenPipeError:
             pass
         reply = _receive(self._rep)
         self._reap()
+        if pending is not None:
+            self._status = "aborted" if reply is not None and reply[0] == "done" else "failed"
+            raise pending
         if reply is not None and reply[0] == "done":
             self._status = reply[1]
             return Path(reply[2])
@@ -275,7 +298,9 @@ class BackgroundLogWriter:
             self.close()
             return
         try:
-            self.abort(f"{exc_type.__name__}: {exc}")
+            kept = self.abort(f"{exc_type.__name__}: {exc}")
+            if exc is not None and hasattr(exc, "add_note"):
+                exc.add_note(f"{lock.KEPT_NOTE}{kept}")
         except Exception as err:  # keep the original exception; say that the log also failed
             if exc is not None and hasattr(exc, "add_note"):
                 exc.add_note(f"writing the aborted run log also failed: {err}")
@@ -286,15 +311,32 @@ class BackgroundLogWriter:
             self._reap()
 
 
+def _error(exc: BaseException) -> tuple[str, str, Any]:
+    """A reply carrying ``exc`` across the pipe (an OSError keeps errno, text and file name)."""
+    if isinstance(exc, OSError):
+        return ("error", "OSError", (exc.errno, exc.strerror, exc.filename))
+    kind = "InputError" if isinstance(exc, InputError) else "ValueError"
+    return ("error", kind, str(exc))
+
+
 def _raise(reply: Any, fallback: str) -> None:
+    """Raise what the child reported (InputError, ValueError, OSError), or ``fallback``."""
     if reply is not None and reply[0] == "error":
-        kind, text = reply[1], reply[2]
-        raise (InputError if kind == "InputError" else ValueError)(text)
+        kind, data = reply[1], reply[2]
+        if kind == "OSError":
+            errno_, strerror, filename = data
+            raise OSError(errno_, strerror, filename) if filename else OSError(errno_, strerror)
+        raise (InputError if kind == "InputError" else ValueError)(data)
     raise InputError(fallback)
 
 
 def _child_main(cmd: int, rep: int, path: Path, kwargs: dict[str, Any]) -> None:
-    """The writer process: build the writer, replay batches of calls, finish; never returns."""
+    """The writer process: build the writer, replay batches of calls, finish; never returns.
+
+    The first call the writer refuses (a full disk's OSError, a programming error's
+    ValueError) is reported at once and the calls after it are dropped, as the in-process
+    writer's exception would have ended the run there; ``abort`` still tries to finish the file.
+    """
     status = 0
     try:
         # the child lives as long as the parent's end of the pipe: a Ctrl-C or SIGTERM of the
@@ -303,8 +345,8 @@ def _child_main(cmd: int, rep: int, path: Path, kwargs: dict[str, Any]) -> None:
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
         try:
             log = RunLogWriter(path, **kwargs)
-        except (InputError, ValueError) as exc:
-            _send(rep, ("error", type(exc).__name__, str(exc)))
+        except Exception as exc:  # noqa: BLE001 - InputError, OSError: the parent raises it
+            _send(rep, _error(exc))
             os._exit(0)
         _send(rep, ("ready",))
         error: BaseException | None = None
@@ -323,17 +365,21 @@ def _child_main(cmd: int, rep: int, path: Path, kwargs: dict[str, Any]) -> None:
                     try:
                         for call in item[1]:
                             methods[call[0]](*call[1:])
-                    except Exception as exc:  # noqa: BLE001 - reported at close
+                    except Exception as exc:  # noqa: BLE001 - raised in the parent
                         error = exc
+                        _send(rep, _error(exc))
                 continue
-            if error is not None:
-                log.abort(f"{type(error).__name__}: {error}")
-                _send(rep, ("error", type(error).__name__, str(error)))
+            if item[0] == "close" and error is not None:
+                # the parent closes without having seen the error (it came with the last
+                # batch): the run did not end cleanly, so the log is aborted, as it would be
+                with contextlib.suppress(Exception):
+                    log.abort(f"{type(error).__name__}: {error}")
+                _send(rep, _error(error))
                 break
             try:
                 done = log.close() if item[0] == "close" else log.abort(item[1])
-            except (InputError, ValueError) as exc:
-                _send(rep, ("error", type(exc).__name__, str(exc)))
+            except Exception as exc:  # noqa: BLE001 - InputError, OSError: raised in the parent
+                _send(rep, _error(exc))
                 break
             _send(rep, ("done", "complete" if item[0] == "close" else "aborted", str(done)))
             break

@@ -71,12 +71,18 @@ def test_open_run_log_chooses_and_can_be_forced_in_process(tmp_path: Path, monke
     log.close()
 
 
-@pytest.mark.parametrize("existing", ["run.mcap", "run.mcap.partial"])
-def test_refuses_an_existing_output_at_construction(tmp_path: Path, existing: str) -> None:
-    (tmp_path / existing).write_bytes(b"precious")
+def test_refuses_an_existing_output_at_construction(tmp_path: Path) -> None:
+    (tmp_path / "run.mcap").write_bytes(b"precious")
     with pytest.raises(InputError, match="exists; refusing to overwrite"):
         BackgroundLogWriter(tmp_path / "run.mcap", **kwargs())
-    assert (tmp_path / existing).read_bytes() == b"precious"
+    assert (tmp_path / "run.mcap").read_bytes() == b"precious"
+
+
+def test_a_stale_partial_is_moved_aside_as_in_process(tmp_path: Path) -> None:
+    (tmp_path / "run.mcap.partial").write_bytes(b"left by a dead run")
+    BackgroundLogWriter(tmp_path / "run.mcap", **kwargs()).close()
+    assert (tmp_path / "run.mcap.partial.1").read_bytes() == b"left by a dead run"
+    assert read_run(tmp_path / "run.mcap").complete
 
 
 def test_exception_in_block_aborts_and_keeps_partial(tmp_path: Path) -> None:
@@ -121,3 +127,30 @@ def test_the_log_outlives_a_killed_run(tmp_path: Path) -> None:
     # everything sent before the last flush point (5 s) is there
     assert len(run.state["a1"]) >= 200
     assert run.events["text"].tolist()[-1].startswith("run aborted: the run's process ended")
+
+
+def test_a_write_error_in_the_child_is_raised_in_the_run(tmp_path: Path, monkeypatch) -> None:
+    """A full disk (issue 12's story): the in-process writer raised the OSError at the call
+    that hit it, and the CLI turned it into one line naming the kept .partial. The child must
+    report the same OSError (errno kept) to the run, and still finish the log as aborted."""
+    from mcap.writer import Writer
+
+    real_flush = Writer.flush
+    calls = {"n": 0}
+
+    def flaky_flush(self: Writer) -> None:  # the second flush point finds the disk full
+        calls["n"] += 1
+        if calls["n"] == 2:
+            raise OSError(28, "No space left on device")
+        real_flush(self)
+
+    monkeypatch.setattr(Writer, "flush", flaky_flush)  # the forked child inherits the patch
+    with pytest.raises(OSError) as info:
+        with BackgroundLogWriter(tmp_path / "run.mcap", **kwargs()) as log:
+            for k in range(2000):  # 50 s; the error surfaces at a later batch
+                log.state("a1", k * 0.025, state_values(k * 0.025, k))
+    assert info.value.errno == 28 and "No space left" in str(info.value)
+    assert any(n.startswith("the run so far is kept in ") for n in info.value.__notes__)
+    run = read_run(tmp_path / "run.mcap.partial", allow_partial=True)
+    assert not run.complete and not (tmp_path / "run.mcap").exists()
+    assert 0 < len(run.state["a1"]) < 2000
