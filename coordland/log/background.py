@@ -11,13 +11,13 @@ the same writer makes the same calls.
 Semantics, compared with the in-process writer:
 
 * construction raises the same ``InputError`` (the child reports it before the first message);
-* a programming error in a per-message call (an unknown vehicle, a wrong number of values)
-  surfaces at ``close`` or ``abort`` (as ``ValueError``), not at the call;
+* the first call the child refuses (a full disk's ``OSError`` with its errno, an unknown
+  vehicle's ``ValueError``) is raised in the parent at its next batch, not at the call itself;
 * a call is sent at the latest when its simulated time reaches the next flush point of the log
   (every ``flush_interval_s``), so the child flushes its chunks about as often as before;
-* if the parent dies without closing (a JSBSim abort, SIGKILL), the child reads end-of-file,
-  aborts the log (``.partial`` with an ERROR event and an ``aborted`` status; the in-process
-  writer would have left a ``.partial`` without footer) and exits.
+* if the parent dies without closing (a JSBSim abort, SIGKILL), the child reads end-of-file and
+  exits at once: the ``.partial`` keeps the chunks flushed so far and has no footer, as with the
+  in-process writer, and its lock is released (a rerun may move it aside at once).
 
 Used where ``os.fork`` exists (Linux, macOS) and the environment variable
 ``COORDLAND_LOG_IN_PROCESS`` is not set; :func:`open_run_log` chooses.
@@ -357,9 +357,8 @@ def _child_main(cmd: int, rep: int, path: Path, kwargs: dict[str, Any]) -> None:
         }  # fmt: skip
         while True:
             item = _receive(cmd)
-            if item is None:  # the parent died without closing
-                log.abort("the run's process ended without closing its log")
-                break
+            if item is None:  # the parent died without closing: leave the file as the
+                break  # in-process writer would (flushed chunks, no footer), lock released
             if item[0] == "calls":
                 if error is None:
                     try:

@@ -89,6 +89,10 @@ def _inject(monkeypatch: pytest.MonkeyPatch, folder: Path, limit: int, err: int)
 
     monkeypatch.setattr(builtins, "open", fake_open)
     monkeypatch.setattr(io, "open", fake_open)
+    # the byte budget lives in this process: a log written by a forked writer process
+    # (coordland/log/background.py) would spend a copy of it, and the run's other files would
+    # then find the whole budget left; keep the log in the run's own process here
+    monkeypatch.setenv("COORDLAND_LOG_IN_PROCESS", "1")
 
 
 def make_disk(

@@ -12,7 +12,7 @@ import pytest
 from test_log_writer import command_values, state_values
 
 from coordland.errors import InputError
-from coordland.log import background
+from coordland.log import background, lock
 from coordland.log.background import BackgroundLogWriter, open_run_log
 from coordland.log.reader import read_run
 from coordland.log.writer import RowEncoder, RunLogWriter, RunwayDrawing
@@ -104,9 +104,10 @@ def test_a_bad_call_surfaces_at_close_and_keeps_partial(tmp_path: Path) -> None:
     assert (tmp_path / "run.mcap.partial").exists() and not (tmp_path / "run.mcap").exists()
 
 
-def test_the_log_outlives_a_killed_run(tmp_path: Path) -> None:
+def test_a_killed_run_leaves_what_in_process_writing_leaves(tmp_path: Path) -> None:
     """A JSBSim abort kills the run's process without any clean-up: the writer child reads
-    end-of-file, aborts the log (footer written, status aborted) and exits."""
+    end-of-file and exits at once, leaving the flushed chunks in a .partial without footer and
+    its lock free, as the in-process writer did (issue 12's rerun moves it aside at once)."""
     pid = os.fork()
     if pid == 0:  # the "run": log 6 s, then die by SIGKILL with the writer still open
         try:
@@ -118,15 +119,16 @@ def test_the_log_outlives_a_killed_run(tmp_path: Path) -> None:
     _, status = os.waitpid(pid, 0)
     assert os.WIFSIGNALED(status) and os.WTERMSIG(status) == signal.SIGKILL
     partial = tmp_path / "run.mcap.partial"
-    for _ in range(200):  # the orphaned writer finishes on its own, shortly after
-        if partial.read_bytes().endswith(b"\x89MCAP0\r\n"):  # finished: footer and magic
+    for _ in range(200):  # the orphaned writer exits on its own, at once
+        if not lock.is_owned(partial):
             break
         time.sleep(0.05)
+    assert not lock.is_owned(partial)
+    with pytest.raises(InputError, match="incomplete"):
+        read_run(partial)
     run = read_run(partial, allow_partial=True)
     assert not run.complete
-    # everything sent before the last flush point (5 s) is there
-    assert len(run.state["a1"]) >= 200
-    assert run.events["text"].tolist()[-1].startswith("run aborted: the run's process ended")
+    assert len(run.state["a1"]) == 200  # everything before the last flush point (5 s)
 
 
 def test_a_write_error_in_the_child_is_raised_in_the_run(tmp_path: Path, monkeypatch) -> None:
