@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 
 if TYPE_CHECKING:
     from coordland.controllers.base import Observation
-    from coordland.log.writer import RunLogWriter
+    from coordland.log.background import LogWriter
     from coordland.vehicle import Vehicle
 
 
@@ -28,6 +28,6 @@ class RunHooks(Protocol):
 
     def after_trim(self, index: int, vehicle: Vehicle) -> None: ...
 
-    def step(self, t_s: float, vehicles: Sequence[Vehicle], log: RunLogWriter) -> None: ...
+    def step(self, t_s: float, vehicles: Sequence[Vehicle], log: LogWriter) -> None: ...
 
     def sense(self, index: int, observation: Observation) -> Observation: ...

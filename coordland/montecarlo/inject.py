@@ -38,7 +38,7 @@ from coordland.montecarlo.draws import FaultDraw, RunDraw
 
 if TYPE_CHECKING:
     from coordland.controllers.base import Observation
-    from coordland.log.writer import RunLogWriter
+    from coordland.log.background import LogWriter
     from coordland.vehicle import Vehicle
 
 KTS_TO_FPS = 6076.11549 / 3600.0
@@ -167,7 +167,7 @@ class CampaignHooks:
                 vehicle.set_existing(prop, vehicle.fdm[prop] * rate)
 
     # --- timed events -------------------------------------------------------------------------
-    def step(self, t_s: float, vehicles: Sequence[Vehicle], log: RunLogWriter) -> None:
+    def step(self, t_s: float, vehicles: Sequence[Vehicle], log: LogWriter) -> None:
         if not self.gust_done and t_s >= self.draw.values["gust_start_s"]:
             self.gust_done = True
             self._gust(t_s, vehicles, log)
@@ -175,7 +175,7 @@ class CampaignHooks:
             fault = self.pending.pop(0)
             self._inject(fault, t_s, vehicles[self.names.index(fault.spec.vehicle)], log)
 
-    def _gust(self, t_s: float, vehicles: Sequence[Vehicle], log: RunLogWriter) -> None:
+    def _gust(self, t_s: float, vehicles: Sequence[Vehicle], log: LogWriter) -> None:
         d = self.draw.values
         from_deg = d["gust_from_deg"] if math.isfinite(d["gust_from_deg"]) else d["wind_from_deg"]
         north, east = wind_ned_fps(d["gust_kts"], from_deg)
@@ -193,7 +193,7 @@ class CampaignHooks:
         log.event(t_s, "INFO", f"gust: 1-cosine, {d['gust_kts']:.1f} kt from {from_deg:.0f} deg, "
                   f"{d['gust_vertical_kts']:+.1f} kt vertical, {d['gust_length_s']:g} s")  # fmt: skip
 
-    def _inject(self, fault: FaultDraw, t_s: float, vehicle: Vehicle, log: RunLogWriter) -> None:
+    def _inject(self, fault: FaultDraw, t_s: float, vehicle: Vehicle, log: LogWriter) -> None:
         spec = fault.spec
         prop = FAULT_PROPERTY[spec.kind]
         value = 1.0
