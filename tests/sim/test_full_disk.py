@@ -241,7 +241,8 @@ def test_mc_on_a_full_disk(
     # summary does not fit in the 200 bytes left
     for disk in make_disk(tmp_path, monkeypatch, how, 1 << 15 if how == "tmpfs" else 200):
         out = disk.path / "mc"
-        line = one_line(capsys, ["mc", "--runs", "1", "--out", str(out)])
+        # --quiet: the progress display's closing line is not the error line this test counts
+        line = one_line(capsys, ["mc", "--runs", "1", "--quiet", "--out", str(out)])
         assert "No space left on device" in line or "cannot" in line, line
         summary = out / "mc_summary.json"
         if summary.exists():  # whole or absent

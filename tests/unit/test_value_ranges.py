@@ -162,7 +162,8 @@ def _smc_cases() -> list[tuple[str, float]]:
     """Below and above the range of every parameter the shipped file has."""
     data = json.loads((REPO_ROOT / "controllers" / "data" / "smc_default.json").read_text())
     cases = []
-    for key in (k for k in data if not k.startswith("_")):
+    # flare_retard is a switch (true/false), checked by the loader's type test, not a range
+    for key in (k for k, v in data.items() if not k.startswith("_") and not isinstance(v, bool)):
         limits = smc_range(key)
         assert limits is not None, f"{key} has no physical range"
         lo, hi, _ = limits
