@@ -45,6 +45,15 @@ def _out_dir(text: str) -> Path:
     return path
 
 
+def _augmentation(text: str) -> tuple[str, ...]:
+    from coordland.controllers.error_map import parse_augmentation
+
+    try:
+        return parse_augmentation(text)
+    except InputError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
 def add_progress_flag(parser: argparse.ArgumentParser) -> None:
     """``--no-progress`` (alias ``--quiet``): no progress display on stderr. Every subcommand
     has it; without it a terminal gets a live bar and a pipe a plain line every ~10 s."""
@@ -118,6 +127,11 @@ def build_parser() -> argparse.ArgumentParser:
         "--weights", type=Path, default=None, metavar="FILE", help="trained network (rmnc)"
     )
     run.add_argument(
+        "--augmentation", type=_augmentation, default=None, metavar="none|NAME[,NAME...]",
+        help="helper loops of fuzzy/rmnc around the map: none, all, or damper, integral, "
+        "alpha_filter (default: the parameter file's augmentation block)",
+    )  # fmt: skip
+    run.add_argument(
         "--duration", type=duration_s, default=None, metavar="S", help="time limit override (s)"
     )
     add_progress_flag(run)
@@ -174,6 +188,13 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--epochs", type=int_in(1, 100_000, "LM epochs"), default=300,
                     help="maximum LM epochs (300)")  # fmt: skip
     tr.add_argument("--seed", type=seed, default=2)
+    tr.add_argument("--holdout", nargs="+", default=(), metavar="VEHICLE",
+                    help="hold out these vehicles' whole flights (early stopping, in-distribution "
+                    "error); default: a random 20 %% of the samples")  # fmt: skip
+    tr.add_argument("--test", nargs="+", type=Path, default=(), metavar="RUN",
+                    help="fuzzy logs never trained on: their error is reported (out of distribution)")  # fmt: skip
+    tr.add_argument("--teacher-params", type=Path, default=None, metavar="FILE",
+                    help="the teacher's fuzzy file the logs were flown with (default: the shipped one)")  # fmt: skip
     add_progress_flag(tr)
     tr.set_defaults(func=cmd_train)
 
@@ -191,14 +212,19 @@ def build_parser() -> argparse.ArgumentParser:
     cmp.set_defaults(func=cmd_compare)
 
     mc = sub.add_parser(
-        "mc", help="batch Monte Carlo under dispersed wind and turbulence",
-        description="Fly a scenario RUNS times, each with its own seed, wind (uniform speed up to "
-        "--wind-max-kts, uniform direction) and optional Milspec turbulence, each run isolated in "
-        "its own process (a JSBSim abort costs one run), on a local pool or a Dask cluster. Writes "
-        "DIR/runs/*.mcap, DIR/mc_runs.csv (scored from each log) and DIR/mc_summary.json.",
+        "mc", help="Monte Carlo campaigns: dispersions, faults, paired controllers, resume",
+        description="Fly a campaign (--campaign FILE: controllers, runs, seed, [dispersions], "
+        "[[faults]]; docs/montecarlo.md), every controller on the same draws, each run isolated in "
+        "its own process, on a local pool or a Dask cluster. Without --campaign the flags below "
+        "make a one-controller campaign with a uniform wind up to --wind-max-kts. Writes "
+        "DIR/runs/CONTROLLER/mc_KKKK.mcap, DIR/mc_runs.csv and .parquet, DIR/mc_summary.json and "
+        "PNG figures. Exit 0: every run flown; 1: some run could not be flown; 2: bad input.",
     )  # fmt: skip
     mc.add_argument("scenario", nargs="?", default=None)
-    mc.add_argument("--runs", type=positive_int, required=True)
+    mc.add_argument(
+        "--campaign", default=None, metavar="FILE", help="campaign TOML (scripts/campaigns/*.toml)"
+    )
+    mc.add_argument("--runs", type=positive_int, default=None)
     mc.add_argument("--controller", default=None, choices=sorted(CONTROLLERS), metavar="NAME",
                     help="default: the scenario's controller")  # fmt: skip
     mc.add_argument("--params", default=None, metavar="FILE")
@@ -216,6 +242,8 @@ def build_parser() -> argparse.ArgumentParser:
     mc.add_argument(
         "--scheduler", default=None, metavar="tcp://HOST:PORT", help="run on a Dask cluster"
     )
+    mc.add_argument("--resume", action="store_true",
+                    help="continue the campaign in DIR (after a kill): done runs are kept")  # fmt: skip
     add_progress_flag(mc)
     mc.set_defaults(func=cmd_mc)
 
@@ -247,45 +275,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def cmd_mc(args: argparse.Namespace) -> int:
-    from coordland.montecarlo import McConfig, format_summary, monte_carlo
+    from coordland.montecarlo.command import mc_main
 
-    if args.workers < 1:
-        raise InputError(f"--workers must be >= 1, got {args.workers}")
-    if args.scheduler is not None:  # before anything is written
-        from coordland.scheduler import check_scheduler
-
-        args.scheduler = check_scheduler(args.scheduler)
-    for flag in ("params", "weights"):
-        value = getattr(args, flag)
-        if value is not None and not Path(value).is_file():
-            raise InputError(f"--{flag} {value}: file not found")
-    config = McConfig(
-        runs=args.runs, scenario=args.scenario, seed=args.seed,
-        wind_max_kts=args.wind_max_kts, turbulence_severity=args.turbulence,
-        turbulence_wind_kts=args.turbulence_wind_kts, workers=args.workers, scheduler=args.scheduler,
-        params=str(Path(args.params).resolve()) if args.params else None,
-        weights=str(Path(args.weights).resolve()) if args.weights else None,
-    )  # fmt: skip
-    from coordland.controllers.registry import ControllerOptions, controller_factory
-    from coordland.paths import jsbsim_root
-    from coordland.scenario import load_scenario, resolve_scenario_path
-
-    root = jsbsim_root()  # validate everything here, before any child starts
-    scenario_path = resolve_scenario_path(args.scenario, root / "scripts")
-    scenario = load_scenario(scenario_path, root / "scripts")
-    controller = args.controller or scenario.controller
-    from coordland.preflight import check_jsbsim_files
-
-    check_jsbsim_files(scenario, root)  # a broken aircraft file: one line here, not per child
-    controller_factory(controller, ControllerOptions(
-        Path(config.params) if config.params else None, Path(config.weights) if config.weights else None
-    ))  # fmt: skip
-    config = dataclasses.replace(config, scenario=str(scenario_path), controller=controller)
-    out_dir = _out_dir(args.out).resolve()
-    summary = monte_carlo(config, out_dir)
-    print(format_summary(summary))
-    print(f"wrote {out_dir / 'mc_runs.csv'} and {out_dir / 'mc_summary.json'}")
-    return 0
+    return mc_main(args)
 
 
 def cmd_metrics(args: argparse.Namespace) -> int:
@@ -315,12 +307,28 @@ def cmd_train(args: argparse.Namespace) -> int:
         raise InputError("--hidden and --epochs must be >= 1")
     result = train(
         TrainOptions(
-            tuple(args.runs), args.out, args.hidden, args.combination, args.epochs, args.seed
-        )
+            tuple(args.runs),
+            args.out,
+            args.hidden,
+            args.combination,
+            args.epochs,
+            args.seed,
+            tuple(args.holdout),
+            tuple(args.test),
+            args.teacher_params,
+        )  # fmt: skip
     )
-    frac = ", ".join(f"{100 * f:.2f} %" for f in result.holdout_rms_frac)
-    print(f"wrote {args.out} and {args.out.with_suffix('.png')}: held-out RMS (δT, δe) = {frac} of range, "
-          f"{len(result.history)} epochs, stop: {result.stop_reason}")  # fmt: skip
+    print(f"wrote {args.out} and {args.out.with_suffix('.png')}: {len(result.history)} epochs, "
+          f"stop: {result.stop_reason}")  # fmt: skip
+    from coordland.controllers.rmnc.network import load_weights
+
+    evaluation = load_weights(args.out).metadata.get("evaluation", {})
+    assert isinstance(evaluation, dict)
+    for name, ev in evaluation.items():
+        rms = ", ".join(f"{r:.4f}" for r in ev["rms_deg"])
+        frac = ", ".join(f"{100 * f:.2f} %" for f in ev["rms_frac_of_range"])
+        print(f"  {name}: {len(ev['flights'])} flights, {ev['n_samples']} samples, RMS (δT, δe) = "
+              f"{rms} deg ({frac} of range)")  # fmt: skip
     return 0
 
 
@@ -377,7 +385,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         resolve_scenario_path(args.scenario, root / "scripts"), root / "scripts"
     )
     args.controller = args.controller or scenario.controller
-    make = controller_factory(args.controller, ControllerOptions(args.params, args.weights))
+    make = controller_factory(
+        args.controller, ControllerOptions(args.params, args.weights, args.augmentation)
+    )
     out_dir = _out_dir(args.out)
     stem = args.name if args.name is not None else f"{scenario.name}_{args.controller}_s{args.seed}"
     if not stem or "/" in stem or stem.startswith("."):

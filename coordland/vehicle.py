@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -47,7 +48,14 @@ class Vehicle:
     """A loaded, trimmed JSBSim aircraft with cached property nodes."""
 
     def __init__(
-        self, name: str, script: Path, root_dir: Path, lane: Lane, fdm_dt_s: float, jsbsim_seed: int
+        self,
+        name: str,
+        script: Path,
+        root_dir: Path,
+        lane: Lane,
+        fdm_dt_s: float,
+        jsbsim_seed: int,
+        prepare: Callable[[jsbsim.FGFDMExec], None] | None = None,
     ):
         self.name = name
         self.lane = lane
@@ -77,6 +85,8 @@ class Vehicle:
         self._set(P.RWY_HDG_DEG, lane.heading_deg)
         self._set(P.RWY_ELEV_FT, lane.elevation_ft)
         fdm["simulation/randomseed"] = jsbsim_seed
+        if prepare is not None:  # before the IC is applied: offsets, mass (coordland.hooks)
+            prepare(fdm)
         try:
             fdm.run_ic()
             fdm.do_trim(1)
@@ -102,6 +112,12 @@ class Vehicle:
         # the trimmed point calibrates the thrust -> throttle map of command_thrust
         self.throttle_trim_norm = n(P.THROTTLE_TRIM_NORM).get_double_value()
         self.thrust_trim_lbs = sum(node.get_double_value() for node in self._thrust_nodes)
+        # bound readers of the cached nodes, for the per-step calls (no attribute look-up)
+        self._state_getters = tuple(node.get_double_value for node in self._state_nodes)
+        self._thrust_getters = tuple(node.get_double_value for node in self._thrust_nodes)
+        self._structure_getters = tuple(node.get_double_value for node in self._structure)
+        #: ``wow_value() > 0.5`` is :meth:`wow`, without a Python call in between (FDM rate)
+        self.wow_value = self._wow.get_double_value
 
     def _node(self, name: str) -> jsbsim.FGPropertyNode:
         node = self._pm.get_node(name)
@@ -137,15 +153,15 @@ class Vehicle:
         return self._wow.get_double_value() > 0.5
 
     def structure_contact(self) -> bool:
-        for node in self._structure:
-            if node.get_double_value() > 0.5:
+        for get in self._structure_getters:
+            if get() > 0.5:
                 return True
         return False
 
     def raw_state(self) -> list[float]:
         """The values of STATE_PROPS, then total thrust."""
-        values = [node.get_double_value() for node in self._state_nodes]
-        values.append(sum(node.get_double_value() for node in self._thrust_nodes))
+        values = [get() for get in self._state_getters]
+        values.append(sum([get() for get in self._thrust_getters]))
         return values
 
     def command_guidance(self, hdot_cmd_fps: float, speed_cmd_kts: float) -> None:

@@ -16,11 +16,15 @@ DEPARTURES: dict[str, str] = {
     "over an all-to-all graph at 10 Hz, then a glide slope and an exponential flare). The "
     'paper gives no guidance or flare law; its "desired value of γ is approximately zero" '
     "(level consensus segment) is one phase of ours.",
-    "D3": "Augmentation. The fuzzy and R-MNC maps fly inside a loop the paper does not have "
-    "(controllers/error_map.py MapLoop: trim elevator, output gains 0.4 (δe) and 1.0 (δT), "
-    "pitch damper 0.3 deg per deg/s, slow integral of the ḣ error, α_d low-passed); the bare "
+    "D3": "Augmentation. The fuzzy and R-MNC maps fly with the shipped fuzzy file's named, "
+    "switchable helpers the paper does not have (docs/controllers.md: pitch-rate damper, slow "
+    "integral of the ḣ error, α_d reference filter; `--augmentation`), around a map whose "
+    "input normalisation and output gains are part of the fuzzy file NSGA-II tunes; the bare "
     "map drove the short period unstable on this aircraft. Their speed is held by the JSBSim "
-    "autothrottle (the SMC commands thrust itself, D4); lateral control by a JSBSim lateral hold.",
+    "autothrottle (the SMC commands thrust itself, D4); lateral control by a JSBSim lateral "
+    "hold. (The default run in docs/reproduction.md was flown before these helpers became "
+    "switchable: then a fixed loop of gains 0.4 (δe) and 1.0 (δT), damper 0.3 deg per deg/s, "
+    "integral 0.05 deg/ft and α_d low-passed.)",
     "D4": "SMC reading (docs/controllers.md). Eq. 19's s ṡ = -ε s tanh(s - δ) is read as "
     "ṡ = -ε tanh(s/δ) (a boundary layer of width δ); the three surfaces of Eq. 18, as printed, "
     "fly the pitching moment M in a cascade ḣ → γ → α (three surfaces, one moment: the paper's "

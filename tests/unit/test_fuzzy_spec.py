@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import dataclasses
 import json
 from pathlib import Path
 
@@ -15,7 +16,9 @@ from coordland.controllers.fuzzy.spec import (
     INPUT_LABELS,
     INPUT_NAMES,
     OUTPUT_NAMES,
+    SCALING_NAMES,
     FuzzySpec,
+    Scaling,
     default_bounds,
 )
 from coordland.errors import InputError
@@ -25,7 +28,9 @@ pytestmark = pytest.mark.unit
 
 @pytest.fixture(scope="module")
 def spec() -> FuzzySpec:
-    return load_default_spec()
+    # the rule base and sets themselves, at unit input and output gains (the shipped map gains
+    # are checked in test_fuzzy_scaling.py)
+    return dataclasses.replace(load_default_spec(), scaling=Scaling())
 
 
 @pytest.fixture()
@@ -62,11 +67,12 @@ def test_default_file_loads_with_the_documented_shape(spec: FuzzySpec) -> None:
     assert spec.operators.resolution == 1000
 
 
-def test_save_reproduces_the_shipped_file_byte_for_byte(spec: FuzzySpec, tmp_path: Path) -> None:
+def test_save_reproduces_the_shipped_file_byte_for_byte(tmp_path: Path) -> None:
     out = tmp_path / "again.json"
-    spec.save(out)
+    shipped = load_default_spec()
+    shipped.save(out)
     assert out.read_bytes() == DEFAULT_SPEC_PATH.read_bytes()
-    assert FuzzySpec.load(out) == spec
+    assert FuzzySpec.load(out) == shipped
 
 
 def test_to_dict_round_trip_is_exact(spec: FuzzySpec) -> None:
@@ -211,10 +217,12 @@ def test_wrong_format_tag(tmp_path: Path, raw: dict) -> None:
 def test_parameter_vector_layout(spec: FuzzySpec) -> None:
     names = spec.parameter_names()
     x = spec.parameter_vector()
-    assert x.shape == (len(names),) == (2 * (3 * 7 + 2 * 9),)
+    assert x.shape == (len(names),) == (2 * (3 * 7 + 2 * 9) + 5,)  # centres, widths, 5 gains
     assert len(set(names)) == len(names)
     assert names[:2] == ("e_alpha_deg.NB.centre", "e_alpha_deg.NB.width")
-    assert names[-1] == "delta_e_deg.PXL.width"
+    assert names[-6] == "delta_e_deg.PXL.width"
+    assert names[-5:] == SCALING_NAMES
+    assert x[-5:].tolist() == [*spec.scaling.input_gain, *spec.scaling.output_gain]
     i = names.index("e_hdot_fps.PS.centre")
     assert x[i] == spec.input("e_hdot_fps").sets[4].centre
 
