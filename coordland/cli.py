@@ -9,10 +9,14 @@ import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from coordland import __version__
 from coordland.argtypes import nonnegative_float, positive_float, positive_int, seed
 from coordland.errors import InputError
+
+if TYPE_CHECKING:
+    from coordland.live.options import LiveOptions
 
 
 class _Parser(argparse.ArgumentParser):
@@ -43,6 +47,38 @@ def add_progress_flag(parser: argparse.ArgumentParser) -> None:
         "--no-progress", "--quiet", dest="no_progress", action="store_true",
         help="no progress bar or progress lines on stderr (default: shown)",
     )  # fmt: skip
+
+
+def add_live_arguments(parser: argparse.ArgumentParser, what: str = "the run") -> None:
+    """``--live``, ``--live-host``, ``--live-port``, ``--realtime-factor`` (coordland.live)."""
+    from coordland.live.options import DEFAULT_HOST, DEFAULT_PORT, DEFAULT_REALTIME_FACTOR
+
+    parser.add_argument(
+        "--live", action="store_true",
+        help=f"serve {what} over the Foxglove WebSocket protocol while it flies (subprotocols "
+        "foxglove.sdk.v1 and foxglove.websocket.v1; default: off)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--live-host", default=DEFAULT_HOST, metavar="ADDR",
+        help=f"address the live view listens on (default: {DEFAULT_HOST})",
+    )  # fmt: skip
+    parser.add_argument(
+        "--live-port", type=int, default=DEFAULT_PORT, metavar="PORT",
+        help=f"port of the live view (default: {DEFAULT_PORT})",
+    )  # fmt: skip
+    parser.add_argument(
+        "--realtime-factor", type=positive_float, default=DEFAULT_REALTIME_FACTOR, metavar="X",
+        help="pace the live run at X times real time (default: 1; only with --live)",
+    )  # fmt: skip
+
+
+def live_from_args(args: argparse.Namespace) -> LiveOptions | None:
+    """The LiveOptions of ``--live`` (None without it); bad values raise InputError."""
+    from coordland.live.options import LiveOptions
+
+    if not args.live:
+        return None
+    return LiveOptions(args.live_host, args.live_port, args.realtime_factor)
 
 
 def parameters_record(params: Path | None, weights: Path | None) -> str:
@@ -125,6 +161,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--plot", action="store_true", help="also write NAME.png (altitudes, speeds, ...)"
     )
+    add_live_arguments(run)
     run.set_defaults(func=cmd_run)
 
     met = sub.add_parser(
@@ -353,7 +390,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     params = parameters_record(args.params, args.weights)
     options = RunOptions(
         out_path=out_path, seed=args.seed, parameters=params,
-        progress=not args.no_progress, duration_s=args.duration,
+        progress=not args.no_progress, duration_s=args.duration, live=live_from_args(args),
     )  # fmt: skip
     if args.no_coordination:
         scenario = dataclasses.replace(

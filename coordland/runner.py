@@ -10,6 +10,7 @@ import sys
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import jsbsim
 import numpy as np
@@ -26,12 +27,16 @@ from coordland.controllers.allocation.effectiveness import pitch_effectiveness
 from coordland.controllers.base import Controller, Observation, PitchCommand, References
 from coordland.coordination import Coordinator, Guidance
 from coordland.errors import InputError
+from coordland.live.options import LiveOptions
 from coordland.log.writer import RowEncoder, RunLogWriter, RunwayDrawing
 from coordland.model import VehicleModel
 from coordland.paths import jsbsim_root
 from coordland.progress import Progress
 from coordland.runinfo import run_metadata
 from coordland.scenario import Scenario
+
+if TYPE_CHECKING:
+    from coordland.live.server import LiveServer
 
 jsbsim.FGJSBBase().debug_lvl = 0  # no start-up banner on stdout
 
@@ -53,6 +58,8 @@ class RunOptions:
     parameters: str = ""  # parameter description stored in the metadata (JSON text)
     progress: bool = False
     duration_s: float | None = None  # overrides the scenario's time limit
+    #: serve the run live over the Foxglove WebSocket protocol (coordland.live); None: no
+    live: LiveOptions | None = None
     #: JSBSim properties set on every vehicle after trim (wind, turbulence of a Monte Carlo run);
     #: each must exist in the loaded model, else InputError
     properties: tuple[tuple[str, float], ...] = ()
@@ -159,6 +166,20 @@ def _progress_status(flights: list[Flight], end: str | None = None) -> str:
 
 
 @contextlib.contextmanager
+def _live_view(live: LiveOptions | None, name: str) -> Iterator[LiveServer | None]:
+    """The live server of ``RunOptions.live`` (started before the log is opened, so a port in
+    use costs no file), or None."""
+    if live is None:
+        yield None
+        return
+    from coordland.live.server import LiveServer, announce
+
+    with LiveServer(live, name=f"coordland {name}") as server:
+        announce(server)
+        yield server
+
+
+@contextlib.contextmanager
 def _quiet_stdout() -> Iterator[None]:
     """Send the C-level stdout of JSBSim (script event notices, load warnings) to /dev/null
     while the run flies: the log has the events, and the CLI's own output stays readable."""
@@ -233,6 +254,7 @@ def _run_scenario(
     )
     next_progress_s = 0.0
     with (
+        _live_view(options.live, scenario.name) as live,
         progress,
         RunLogWriter(
             options.out_path,
@@ -242,6 +264,8 @@ def _run_scenario(
             attachments={scenario.path.name: scenario.text.encode()},
         ) as log,
     ):
+        if live is not None:  # the live view mirrors the log's channels and bytes
+            log.add_listener(live)
         log.scene(0.0, [_drawing(lane, ref_lat, ref_lon) for lane in lanes.values()])
         for f in flights:
             log.event(

@@ -21,7 +21,7 @@ from collections.abc import Mapping, Sequence
 from json.encoder import encode_basestring_ascii
 from pathlib import Path
 from types import TracebackType
-from typing import Any
+from typing import Any, Protocol
 
 import orjson
 from mcap.writer import LIBRARY_IDENTIFIER, CompressionType, Writer
@@ -40,7 +40,14 @@ from coordland.log.scene import (
     stamp,
 )
 
-__all__ = ["DEFAULT_EPOCH_NS", "LOG_FORMAT", "PARTIAL_SUFFIX", "RunLogWriter", "RunwayDrawing"]
+__all__ = [
+    "DEFAULT_EPOCH_NS",
+    "LOG_FORMAT",
+    "PARTIAL_SUFFIX",
+    "LogListener",
+    "RunLogWriter",
+    "RunwayDrawing",
+]
 
 #: 2026-01-01T00:00:00Z in ns since the Unix epoch: the log time of t = 0 unless told otherwise.
 DEFAULT_EPOCH_NS = 1_767_225_600 * 1_000_000_000
@@ -136,6 +143,16 @@ class RowEncoder:
         return orjson.dumps(dict(zip(self.names, parts, strict=True)))
 
 
+class LogListener(Protocol):
+    """What :meth:`RunLogWriter.add_listener` mirrors the log to."""
+
+    def channel(self, channel_id: int, topic: str, schema_name: str, schema: bytes) -> None:
+        """A channel of the log: its id, topic, JSON schema name and schema (JSON bytes)."""
+
+    def message(self, channel_id: int, log_time_ns: int, data: bytes) -> None:
+        """One message, exactly the bytes written to the file."""
+
+
 class _Channel:
     __slots__ = ("id", "topic", "schema_name")
 
@@ -224,6 +241,7 @@ class RunLogWriter:
         self._append = self._appender.append
         self._schema_ids: dict[str, tuple[int, bytes]] = {}
         self._channels: dict[str, _Channel] = {}
+        self._listeners: list[LogListener] = []
         self._state_row = RowEncoder(STATE_FIELDS)
         self._command_row = RowEncoder(COMMAND_FIELDS)
         self._touchdown_row = RowEncoder(TOUCHDOWN_FIELDS)
@@ -309,7 +327,23 @@ class RunLogWriter:
             topic=topic, message_encoding="json", schema_id=schema_id
         )
         self._channels[topic] = _Channel(channel_id, topic, name)
+        for listener in self._listeners:
+            listener.channel(channel_id, topic, name, self._schema_ids[name][1])
         return channel_id
+
+    def add_listener(self, listener: LogListener) -> None:
+        """Mirror every channel (those registered so far and later ones) and every message
+        from now on to ``listener``, e.g. the live view. The file's bytes do not change."""
+        self._listeners.append(listener)
+        for ch in self._channels.values():
+            listener.channel(ch.id, ch.topic, ch.schema_name, self._schema_ids[ch.schema_name][1])
+        append = self._append
+
+        def tee(channel_id: int, log_time_ns: int, data: bytes) -> None:
+            append(channel_id, log_time_ns, data)
+            listener.message(channel_id, log_time_ns, data)
+
+        self._append = tee
 
     @staticmethod
     def _make_fix_template(vehicle: str, index: int) -> str:

@@ -1,0 +1,45 @@
+"""The options of the live view (``run --live``), a plain picklable record so a Monte Carlo or
+tuning worker process can be told to serve its run."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from coordland.errors import InputError
+
+DEFAULT_HOST = "127.0.0.1"  # loopback only: nothing is exposed unless asked for
+DEFAULT_PORT = 8765  # the port the Foxglove app proposes for a Foxglove WebSocket connection
+DEFAULT_REALTIME_FACTOR = 1.0
+#: The two subprotocols served: the current Foxglove app speaks the first (foxglove-sdk's
+#: server), Foxglove Studio 1.48 and Lichtblick the second (coordland.live.legacy).
+SUBPROTOCOL_SDK = "foxglove.sdk.v1"
+SUBPROTOCOL_V1 = "foxglove.websocket.v1"
+
+
+@dataclass(frozen=True, slots=True)
+class LiveOptions:
+    """Serve a run over the Foxglove WebSocket protocol while it flies.
+
+    ``realtime_factor`` paces the run at that many times real time (1: one simulated second
+    per second; larger: faster). ``port`` 0 picks a free port (tests).
+    """
+
+    host: str = DEFAULT_HOST
+    port: int = DEFAULT_PORT
+    realtime_factor: float = DEFAULT_REALTIME_FACTOR
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.host, str) or not self.host.strip():
+            raise InputError(f"--live-host {self.host!r}: must name an address")
+        if not 0 <= self.port <= 65535:
+            raise InputError(f"--live-port {self.port}: must be 0..65535")
+        if not (math.isfinite(self.realtime_factor) and self.realtime_factor > 0.0):
+            raise InputError(
+                f"--realtime-factor {self.realtime_factor}: must be a positive finite number"
+            )
+
+    @property
+    def url(self) -> str:
+        host = f"[{self.host}]" if ":" in self.host else self.host
+        return f"ws://{host}:{self.port}"
