@@ -240,6 +240,11 @@ def build_parser() -> argparse.ArgumentParser:
         "--scheduler", default=None, metavar="tcp://HOST:PORT", help="run on a Dask cluster"
     )
     add_progress_flag(mc)
+    add_live_arguments(mc, "one run of the batch (--live-run)")
+    mc.add_argument(
+        "--live-run", type=int, default=0, metavar="K",
+        help="with --live: the run served live, 0..RUNS-1 (default: 0)",
+    )  # fmt: skip
     mc.set_defaults(func=cmd_mc)
 
     from coordland.tuning.command import add_tune_arguments, tune_from_args
@@ -271,6 +276,7 @@ def cmd_mc(args: argparse.Namespace) -> int:
         turbulence_wind_kts=args.turbulence_wind_kts, workers=args.workers, scheduler=args.scheduler,
         params=str(Path(args.params).resolve()) if args.params else None,
         weights=str(Path(args.weights).resolve()) if args.weights else None,
+        live=live_from_args(args), live_run=args.live_run,
     )  # fmt: skip
     from coordland.controllers.registry import ControllerOptions, controller_factory
     from coordland.paths import jsbsim_root
@@ -284,6 +290,11 @@ def cmd_mc(args: argparse.Namespace) -> int:
     ))  # fmt: skip
     config = dataclasses.replace(config, scenario=str(scenario_path), controller=controller)
     out_dir = _out_dir(args.out).resolve()
+    if config.live is not None:  # the child that flies it serves it; say where, here
+        sys.stderr.write(
+            f"live view: run {config.live_run} at {config.live.url} once it starts (Foxglove: "
+            f"Open connection -> Foxglove WebSocket), {config.live.realtime_factor:g}x real time\n"
+        )
     summary = monte_carlo(config, out_dir)
     print(format_summary(summary))
     print(f"wrote {out_dir / 'mc_runs.csv'} and {out_dir / 'mc_summary.json'}")

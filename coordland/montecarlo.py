@@ -21,6 +21,7 @@ import pandas as pd
 
 from coordland.batch import run_batch
 from coordland.errors import InputError
+from coordland.live.options import LiveOptions
 
 KTS_TO_FPS = 6076.11549 / 3600.0
 MILSPEC = 3.0  # atmosphere/turb-type: 3 = Milspec Dryden (JSBSim FGWinds)
@@ -40,8 +41,13 @@ class McConfig:
     timeout_s: float = 900.0
     params: str | None = None
     weights: str | None = None
+    #: serve run ``live_run`` live over the Foxglove WebSocket protocol (coordland.live)
+    live: LiveOptions | None = None
+    live_run: int = 0
 
     def __post_init__(self) -> None:
+        if self.live is not None and not 0 <= self.live_run < self.runs:
+            raise InputError(f"--live-run {self.live_run}: must be 0..{self.runs - 1}")
         if self.runs < 1:
             raise InputError(f"--runs must be >= 1, got {self.runs}")
         if not (math.isfinite(self.wind_max_kts) and self.wind_max_kts >= 0):
@@ -118,7 +124,8 @@ def fly_one(job: McJob) -> list[dict[str, object]]:
     params = json.dumps({"monte_carlo_run": job.index, "wind_kts": job.wind_kts, "wind_from_deg": job.wind_from_deg,
                          "turbulence_severity": c.turbulence_severity})  # fmt: skip
     run_scenario(scenario, make, c.controller,
-                 RunOptions(Path(job.out_path), seed=job.seed, parameters=params, properties=atmosphere(job)))  # fmt: skip
+                 RunOptions(Path(job.out_path), seed=job.seed, parameters=params, properties=atmosphere(job),
+                            live=c.live if job.index == c.live_run else None))  # fmt: skip
     m = metrics_from_file(job.out_path)
     rows: list[dict[str, object]] = []
     for name, v in m.vehicles.items():

@@ -19,6 +19,7 @@ from pathlib import Path
 
 from coordland.argtypes import positive_float, positive_int
 from coordland.errors import InputError
+from coordland.live.options import LiveOptions
 from coordland.tuning.config import PAPER_N_GEN, PAPER_POP_SIZE, TUNABLE_CONTROLLERS, TuneConfig
 from coordland.tuning.driver import GenerationStats, TuneResult, tune
 
@@ -40,6 +41,7 @@ def tune_main(
     workers: int = 1,
     scheduler: str | None = None,
     quiet: bool = False,
+    live: tuple[LiveOptions, int] | None = None,
 ) -> int:
     """Tune ``controller`` (``smc`` or ``fuzzy``) into ``out_dir``; print a summary; return 0.
 
@@ -64,7 +66,7 @@ def tune_main(
 
     result = tune(
         config, Path(out_dir), resume=resume, workers=workers, scheduler=scheduler,
-        progress=None if quiet else show,
+        progress=None if quiet else show, live=live,
     )  # fmt: skip
     print(summary(result))
     return 0
@@ -120,15 +122,35 @@ def add_tune_arguments(parser: argparse.ArgumentParser) -> None:
         "--no-progress", "--quiet", dest="quiet", action="store_true",
         help="no progress bar or progress lines on stderr (default: shown)",
     )  # fmt: skip
+    from coordland.cli import add_live_arguments
+
+    add_live_arguments(parser, "one evaluation (--live-eval)")
+    parser.add_argument(
+        "--live-eval", type=int, default=0, metavar="K",
+        help="with --live: the evaluation served live, the K-th this command flies, from 0 "
+        "(default: 0)",
+    )  # fmt: skip
 
 
 def tune_from_args(args: argparse.Namespace) -> int:
     """``tune_main`` from the namespace that :func:`add_tune_arguments` defines."""
+    from coordland.cli import live_from_args
+
     if args.seed < 0:
         raise InputError(f"--seed: must be >= 0, got {args.seed}")
+    if args.live_eval < 0:
+        raise InputError(f"--live-eval: must be >= 0, got {args.live_eval}")
+    options = live_from_args(args)
+    live = None if options is None else (options, args.live_eval)
+    if options is not None:  # the child that flies it serves it; say where, here
+        sys.stderr.write(
+            f"live view: evaluation {args.live_eval} at {options.url} once it starts (Foxglove: "
+            f"Open connection -> Foxglove WebSocket), {options.realtime_factor:g}x real time\n"
+        )
     return tune_main(
         args.controller, args.out, scenario=args.scenario, seed=args.seed,
         sim_seed=args.sim_seed, pop_size=args.pop, n_gen=args.generations, bounds=args.bounds,
         params=args.params, duration_s=args.duration, eval_timeout_s=args.eval_timeout,
         resume=args.resume, workers=args.workers, scheduler=args.scheduler, quiet=args.quiet,
+        live=live,
     )  # fmt: skip

@@ -37,6 +37,7 @@ import numpy as np
 
 from coordland.batch import BatchRunner
 from coordland.errors import InputError
+from coordland.live.options import LiveOptions
 from coordland.tuning.cache import EvalCache, context_digest, vector_key
 from coordland.tuning.checkpoint import (
     CHECKPOINT_FORMAT,
@@ -248,6 +249,7 @@ def tune(
     workers: int = 1,
     scheduler: str | None = None,
     progress: Callable[[GenerationStats], None] | None = _stderr_line,
+    live: tuple[LiveOptions, int] | None = None,
 ) -> TuneResult:
     """Run (or resume) NSGA-II on ``config`` and write its outputs into ``out_dir``.
 
@@ -267,6 +269,9 @@ def tune(
     progress
         Called after every generation (default: print ``GenerationStats.line()`` to stderr).
         An exception raised here stops the run after that generation's checkpoint.
+    live
+        ``(options, k)``: serve the k-th evaluation this call flies (from 0) live over the
+        Foxglove WebSocket protocol; it changes nothing in the result.
 
     Raises
     ------
@@ -291,7 +296,7 @@ def tune(
         *getattr(evaluator, "preload", ()),
     )
     with BatchRunner(workers, scheduler, config.eval_timeout_s, preload) as runner:
-        return _run(config, out_dir, space, evaluator, header, payload, runner, progress)
+        return _run(config, out_dir, space, evaluator, header, payload, runner, progress, live)
 
 
 def _run(
@@ -303,6 +308,7 @@ def _run(
     payload: dict[str, Any] | None,
     runner: BatchRunner,
     progress: Callable[[GenerationStats], None] | None,
+    live: tuple[LiveOptions, int] | None = None,
 ) -> TuneResult:
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / LOG_DIR).mkdir(exist_ok=True)
@@ -323,6 +329,7 @@ def _run(
         "timeout_s": config.eval_timeout_s,
     })  # fmt: skip
     dispatcher = Dispatcher(evaluator, config, space, out_dir, cache, runner, context)
+    dispatcher.live = live
     history: list[GenerationStats] = []
     hv_ref: tuple[float, float] | None = config.hv_reference
     if payload is None:

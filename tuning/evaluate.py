@@ -32,6 +32,7 @@ from typing import TYPE_CHECKING, ClassVar, Protocol
 
 import numpy as np
 
+from coordland.live.options import LiveOptions
 from coordland.tuning.space import write_parameter_file
 
 if TYPE_CHECKING:
@@ -64,6 +65,7 @@ class EvalJob:
     base_params: str
     duration_s: float | None = None
     note: str = ""  # e.g. "generation 3, candidate 12"
+    live: LiveOptions | None = None  # serve this evaluation live (coordland.live); no effect on it
 
 
 @dataclass(frozen=True, slots=True)
@@ -184,7 +186,9 @@ class ClosedLoopEvaluator:
             scenario,
             make,
             job.controller,
-            RunOptions(out, seed=job.seed, parameters=text, duration_s=job.duration_s),
+            RunOptions(
+                out, seed=job.seed, parameters=text, duration_s=job.duration_s, live=job.live
+            ),
         )
         metrics = metrics_from_file(out, MetricsConfig(undefined_g=FAIL_G))
         objectives, g = score_metrics(metrics)

@@ -24,6 +24,7 @@ from pymoo.operators.sampling.rnd import FloatRandomSampling
 from pymoo.termination.max_gen import MaximumGenerationTermination
 
 from coordland.batch import BatchRunner
+from coordland.live.options import LiveOptions
 from coordland.tuning.cache import CacheRecord, EvalCache, vector_key
 from coordland.tuning.config import TuneConfig
 from coordland.tuning.evaluate import FAIL_G, EvalJob, EvalResult, Evaluator, failed_result
@@ -71,6 +72,9 @@ class Dispatcher:
         self.context = context
         self.constraint_names = tuple(evaluator.constraint_names)
         self.last = BatchStats()
+        #: (options, k): serve the k-th evaluation flown by this process live (coordland.live)
+        self.live: tuple[LiveOptions, int] | None = None
+        self.flown = 0
 
     def _job(self, x: np.ndarray, generation: int, index: int) -> EvalJob:
         logs = self.out_dir / LOG_DIR
@@ -86,7 +90,12 @@ class Dispatcher:
             base_params=str(self.space.base_params),
             duration_s=self.config.duration_s,
             note=f"coordland tune: generation {generation}, candidate {index}",
+            live=self._live_for_next(),
         )
+
+    def _live_for_next(self) -> LiveOptions | None:
+        k, self.flown = self.flown, self.flown + 1
+        return self.live[0] if self.live is not None and self.live[1] == k else None
 
     def _relative(self, path: str | None) -> str | None:
         if path is None:

@@ -175,3 +175,17 @@ def test_a_port_in_use_is_one_input_error() -> None:
 def test_bad_live_options(kwargs: dict[str, float], message: str) -> None:
     with pytest.raises(InputError, match=message):
         LiveOptions(**kwargs)  # type: ignore[arg-type]
+
+
+def test_mc_and_tune_choose_one_run_to_serve() -> None:
+    """`mc --live --live-run K` and `tune --live --live-eval K` serve exactly one flight."""
+    from coordland.montecarlo import McConfig
+    from coordland.tuning.problem import Dispatcher
+
+    live = LiveOptions(port=0)
+    with pytest.raises(InputError, match="--live-run 3: must be 0..2"):
+        McConfig(runs=3, live=live, live_run=3)
+    dispatcher = Dispatcher.__new__(Dispatcher)
+    dispatcher.live, dispatcher.flown = (live, 2), 0
+    served = [dispatcher._live_for_next() for _ in range(5)]
+    assert served == [None, None, live, None, None]
