@@ -17,6 +17,7 @@ from coordland.errors import InputError
 
 if TYPE_CHECKING:
     from coordland.live.options import LiveOptions
+    from coordland.metrics import RunMetrics
 
 
 class _Parser(argparse.ArgumentParser):
@@ -47,6 +48,43 @@ def add_progress_flag(parser: argparse.ArgumentParser) -> None:
         "--no-progress", "--quiet", dest="no_progress", action="store_true",
         help="no progress bar or progress lines on stderr (default: shown)",
     )  # fmt: skip
+
+
+def add_check_argument(parser: argparse.ArgumentParser) -> None:
+    from coordland.summary import CHECKS
+
+    parser.add_argument(
+        "--check", nargs="?", const="all", default=None, choices=CHECKS, metavar="WHAT",
+        help="exit status 1 unless the run passes: touchdown (every vehicle inside the touchdown "
+        "criteria), table2 (every Table 2 constraint met by every vehicle) or all (both; what a "
+        "bare --check means) (default: no check, status 0)",
+    )  # fmt: skip
+
+
+def _note(text: str) -> None:
+    """A "wrote ..." line: stderr, so stdout carries only the result (one JSON document with
+    --json)."""
+    sys.stderr.write(text + "\n")
+
+
+def report_run(metrics: RunMetrics, as_json: bool, check: str | None, table: str) -> int:
+    """Print the metrics (``table``, or JSON), the Table 2 failures and the verdict; return the
+    exit status of ``--check``."""
+    from coordland.metrics import CONSTRAINT_NAMES
+    from coordland.summary import table2_failures, table2_report, verdict
+
+    failures = table2_failures(metrics)
+    result = verdict(metrics, failures, check or "all")
+    if as_json:
+        doc = metrics.to_dict()
+        doc["table2_failures"] = [f.to_dict() for f in failures]
+        doc["verdict"] = result.to_dict()
+        print(json.dumps(doc, indent=2, allow_nan=False, default=str))
+    else:
+        print(table)
+        print(table2_report(failures, len(CONSTRAINT_NAMES)))
+        print(result.line)
+    return 0 if check is None or result.passed else 1
 
 
 def add_live_arguments(parser: argparse.ArgumentParser, what: str = "the run") -> None:
@@ -147,10 +185,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--duration", type=positive_float, default=None, metavar="S", help="time limit override (s)"
     )
     add_progress_flag(run)
-    run.add_argument(
-        "--check", action="store_true",
-        help="exit status 1 unless every vehicle meets the touchdown criteria",
-    )  # fmt: skip
+    add_check_argument(run)
     run.add_argument(
         "--json", action="store_true", help="print the metrics as JSON instead of a table"
     )
@@ -177,6 +212,7 @@ def build_parser() -> argparse.ArgumentParser:
     met.add_argument(
         "--allow-partial", action="store_true", help="read an incomplete (.partial) log"
     )
+    add_check_argument(met)
     add_progress_flag(met)
     met.set_defaults(func=cmd_metrics)
 
@@ -297,7 +333,7 @@ def cmd_mc(args: argparse.Namespace) -> int:
         )
     summary = monte_carlo(config, out_dir)
     print(format_summary(summary))
-    print(f"wrote {out_dir / 'mc_runs.csv'} and {out_dir / 'mc_summary.json'}")
+    _note(f"wrote {out_dir / 'mc_runs.csv'} and {out_dir / 'mc_summary.json'}")
     return 0
 
 
@@ -311,14 +347,11 @@ def cmd_metrics(args: argparse.Namespace) -> int:
             if (out_dir / f"{stem}{ext}").exists():
                 raise InputError(f"{out_dir / (stem + ext)} exists; refusing to overwrite it")
     metrics = metrics_from_file(args.log, allow_incomplete=args.allow_partial)
-    if args.json:
-        print(json.dumps(metrics.to_dict(), indent=2, allow_nan=False, default=str))
-    else:
-        print(metrics.format_table())
+    status = report_run(metrics, args.json, args.check, metrics.format_table())
     if out_dir is not None:
         for p in write_metrics(metrics, out_dir, stem):
-            print(f"wrote {p}")
-    return 0
+            _note(f"wrote {p}")
+    return status
 
 
 def cmd_train(args: argparse.Namespace) -> int:
@@ -413,18 +446,13 @@ def cmd_run(args: argparse.Namespace) -> int:
     result = run_scenario(scenario, make, args.controller, options)
     run = read_run(result.path)
     metrics = compute_metrics(run)
-    if args.json:
-        print(json.dumps(metrics.to_dict(), indent=2, allow_nan=False, default=str))
-    else:
-        print(f"run: {result.path}  end: {result.end_reason}  simulated {result.sim_time_s:.1f} s")
-        print(run_summary(metrics))
+    head = f"run: {result.path}  end: {result.end_reason}  simulated {result.sim_time_s:.1f} s"
+    status = report_run(metrics, args.json, args.check, f"{head}\n{run_summary(metrics)}")
     if args.plot:
         from coordland.plots import plot_run
 
-        print(f"wrote {plot_run(run, png)}")
-    if args.check and not all(v.landed for v in metrics.vehicles.values()):
-        return 1
-    return 0
+        _note(f"wrote {plot_run(run, png)}")
+    return status
 
 
 def main(argv: Sequence[str] | None = None) -> int:

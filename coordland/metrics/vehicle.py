@@ -148,6 +148,8 @@ class VehicleMetrics:
     chatter_elevator_dps: float  # total variation per second in the window
     chatter_tvc_dps: float
     variables: tuple[VariableMetrics, ...]
+    #: peak load factor from the first gear contact on (the touchdown loads); NaN without one
+    nz_peak_touchdown_g: float = NAN
 
     @property
     def landed(self) -> bool:
@@ -185,6 +187,7 @@ class VehicleMetrics:
             "nz_dev_peak_airborne_g": self.nz_dev_peak_airborne_g,
             "nz_peak_run_g": self.nz_peak_run_g,
             "nz_dev_peak_run_g": self.nz_dev_peak_run_g,
+            "nz_peak_touchdown_g": self.nz_peak_touchdown_g,
             "j1_elevator_deg2s": self.j1_elevator_deg2s,
             "j2_tvc_deg2s": self.j2_tvc_deg2s,
             "elevator_max_abs_deg": self.elevator_max_abs_deg,
@@ -422,6 +425,7 @@ def vehicle_metrics(
         nz_dev_peak_airborne_g=max_abs(nz[airborne] - 1.0),
         nz_peak_run_g=max_value(nz),
         nz_dev_peak_run_g=max_abs(nz - 1.0),
+        nz_peak_touchdown_g=max_value(nz[~airborne]) if td.touched_down else NAN,
         j1_elevator_deg2s=integrate_until(t_s, de**2, t_end_s),
         j2_tvc_deg2s=integrate_until(t_s, dt**2, t_end_s),
         elevator_max_abs_deg=max_abs(de[airborne]),

@@ -23,7 +23,18 @@ def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     out = tmp_path_factory.mktemp("acceptance")
     paths = {}
     for name in CONTROLLERS:
-        code = main(["run", "--controller", name, "--out", str(out), "--no-progress", "--check"])
+        code = main(
+            [
+                "run",
+                "--controller",
+                name,
+                "--out",
+                str(out),
+                "--no-progress",
+                "--check",
+                "touchdown",
+            ]
+        )
         assert code == 0, f"{name}: coordland run --check exited {code}"
         paths[name] = out / f"three_ship_{name}_s2.mcap"
     return paths

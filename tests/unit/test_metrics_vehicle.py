@@ -110,6 +110,7 @@ def test_effort_and_peaks_stop_at_touchdown() -> None:
     assert vm.tvc_max_abs_deg == pytest.approx(3.0, abs=1e-9)
     assert vm.nz_peak_airborne_g == 1.4 and vm.nz_dev_peak_airborne_g == pytest.approx(0.7)
     assert vm.nz_peak_run_g == 2.5 and vm.nz_dev_peak_run_g == pytest.approx(1.5)
+    assert vm.nz_peak_touchdown_g == 2.5  # from the first contact on: the gear loads
 
 
 @pytest.mark.unit
