@@ -41,7 +41,7 @@ rmnc-weights: setup
 	rm -rf runs/teacher controllers/data/rmnc_default.json controllers/data/rmnc_default.png
 	$(BIN)/coordland run --controller fuzzy --out runs/teacher --no-progress
 	$(BIN)/coordland run --controller fuzzy --out runs/teacher --no-coordination --name three_ship_fuzzy_nocoord --no-progress
-	$(BIN)/coordland train --from runs/teacher/three_ship_fuzzy_s2.mcap runs/teacher/three_ship_fuzzy_nocoord.mcap --out controllers/data/rmnc_default.json
+	$(BIN)/coordland train --from runs/teacher/three_ship_fuzzy_s2.mcap runs/teacher/three_ship_fuzzy_nocoord.mcap --out controllers/data --name rmnc_default
 
 clean:
 	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache

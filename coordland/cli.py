@@ -20,11 +20,16 @@ if TYPE_CHECKING:
     from coordland.metrics import RunMetrics
 
 
+#: How every error line starts (argparse usage errors and InputError alike).
+ERROR_PREFIX = "coordland: error: "
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse with one-line errors and exit status 2."""
 
     def error(self, message: str) -> None:  # type: ignore[override]
-        sys.stderr.write(f"{self.prog}: error: {message} (see --help)\n")
+        # the prefix of every coordland error, usage errors and bad input alike
+        sys.stderr.write(f"{ERROR_PREFIX}{message} (see {self.prog} --help)\n")
         raise SystemExit(2)
 
 
@@ -48,6 +53,9 @@ def add_progress_flag(parser: argparse.ArgumentParser) -> None:
         "--no-progress", "--quiet", dest="no_progress", action="store_true",
         help="no progress bar or progress lines on stderr (default: shown)",
     )  # fmt: skip
+
+
+OUT_HELP = "directory the command writes into, created if missing; nothing in it is overwritten"
 
 
 def add_check_argument(parser: argparse.ArgumentParser) -> None:
@@ -168,34 +176,39 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"longitudinal controller: {', '.join(sorted(CONTROLLERS))} (default: the "
         "scenario's [scenario] controller, baseline if it names none)",
     )  # fmt: skip
-    run.add_argument(
-        "--out", default="runs", metavar="DIR", help="output directory (default: runs)"
-    )
+    run.add_argument("--out", default="runs", metavar="DIR", help=f"{OUT_HELP} (default: runs)")
     run.add_argument("--seed", type=seed, default=2, help="random seed (default: 2)")
     run.add_argument(
         "--name", default=None, help="log file stem (default: SCENARIO_CONTROLLER_sSEED)"
     )
     run.add_argument(
-        "--params", type=Path, default=None, metavar="FILE", help="controller parameter file"
-    )
+        "--params", type=Path, default=None, metavar="FILE",
+        help="controller parameter file (default: the controller's shipped parameters)",
+    )  # fmt: skip
     run.add_argument(
-        "--weights", type=Path, default=None, metavar="FILE", help="trained network (rmnc)"
-    )
+        "--weights", type=Path, default=None, metavar="FILE",
+        help="trained network for rmnc (default: the shipped controllers/data/rmnc_default.json)",
+    )  # fmt: skip
     run.add_argument(
-        "--duration", type=positive_float, default=None, metavar="S", help="time limit override (s)"
-    )
+        "--duration", type=positive_float, default=None, metavar="S",
+        help="simulated time limit in s (default: the scenario's duration_s)",
+    )  # fmt: skip
     add_progress_flag(run)
     add_check_argument(run)
     run.add_argument(
-        "--json", action="store_true", help="print the metrics as JSON instead of a table"
-    )
-    run.add_argument(
-        "--no-coordination", action="store_true",
-        help="fly without the coordination layer (each vehicle its own approach)",
+        "--json", action="store_true",
+        help="print the metrics, Table 2 failures and verdict as one JSON document on stdout "
+        "(default: a table)",
     )  # fmt: skip
     run.add_argument(
-        "--plot", action="store_true", help="also write NAME.png (altitudes, speeds, ...)"
-    )
+        "--no-coordination", action="store_true",
+        help="fly without the coordination layer, each vehicle its own approach (default: "
+        "the scenario's [coordination] enabled)",
+    )  # fmt: skip
+    run.add_argument(
+        "--plot", action="store_true",
+        help="also write DIR/NAME.png: altitudes, speeds, ... (default: no plot)",
+    )  # fmt: skip
     add_live_arguments(run)
     run.set_defaults(func=cmd_run)
 
@@ -204,14 +217,22 @@ def build_parser() -> argparse.ArgumentParser:
         description="Read a run's MCAP log and print its landing metrics (touchdown, J1/J2, Table 2 "
         "deviations, overshoot, rise time, consensus); optionally write them as CSV and JSON.",
     )  # fmt: skip
-    met.add_argument("log", type=Path, help="RUN.mcap")
     met.add_argument(
-        "--out", default=None, metavar="DIR", help="write RUN.metrics.csv and .json here"
+        "log", type=Path, help="RUN.mcap, or RUN.mcap.partial with --allow-partial (required)"
     )
-    met.add_argument("--json", action="store_true", help="print JSON instead of a table")
     met.add_argument(
-        "--allow-partial", action="store_true", help="read an incomplete (.partial) log"
-    )
+        "--out", default=None, metavar="DIR",
+        help=f"also write RUN.metrics.csv and RUN.metrics.json: {OUT_HELP} (default: none "
+        "written; metrics only reads)",
+    )  # fmt: skip
+    met.add_argument(
+        "--json", action="store_true",
+        help="print one JSON document on stdout instead of a table (default: a table)",
+    )  # fmt: skip
+    met.add_argument(
+        "--allow-partial", action="store_true",
+        help="read an incomplete (.partial) log (default: refuse it)",
+    )  # fmt: skip
     add_check_argument(met)
     add_progress_flag(met)
     met.set_defaults(func=cmd_metrics)
@@ -222,17 +243,29 @@ def build_parser() -> argparse.ArgumentParser:
         "fuzzy controller did in the given run logs; write the weights file and a PNG of the fit.",
     )  # fmt: skip
     tr.add_argument("--from", dest="runs", nargs="+", type=Path, required=True, metavar="RUN",
-                    help="MCAP logs flown by --controller fuzzy")  # fmt: skip
+                    help="MCAP logs flown by --controller fuzzy (required)")  # fmt: skip
     tr.add_argument(
-        "--out", type=Path, required=True, metavar="WEIGHTS", help="weights file (.json)"
-    )
+        "--out", default="runs/train", metavar="DIR",
+        help=f"writes DIR/NAME.json (the weights) and DIR/NAME.png: {OUT_HELP} "
+        "(default: runs/train)",
+    )  # fmt: skip
     tr.add_argument(
-        "--hidden", type=positive_int, default=12, help="rough neurons in the hidden layer (12)"
-    )
+        "--name", default="rmnc_weights", metavar="NAME",
+        help="file stem of the weights and the PNG (default: rmnc_weights)",
+    )  # fmt: skip
+    tr.add_argument(
+        "--hidden", type=positive_int, default=12,
+        help="rough neurons in the hidden layer (default: 12)",
+    )  # fmt: skip
     tr.add_argument("--combination", choices=("average", "weighted"), default="average",
-                    help="combine upper/lower neurons by averaging (paper) or a trained weight")  # fmt: skip
-    tr.add_argument("--epochs", type=positive_int, default=300, help="maximum LM epochs (300)")
-    tr.add_argument("--seed", type=seed, default=2)
+                    help="combine upper/lower neurons by averaging (the paper) or a trained "
+                    "weight (default: average)")  # fmt: skip
+    tr.add_argument(
+        "--epochs", type=positive_int, default=300, help="maximum LM epochs (default: 300)"
+    )
+    tr.add_argument(
+        "--seed", type=seed, default=2, help="seed of the initial weights and split (default: 2)"
+    )
     add_progress_flag(tr)
     tr.set_defaults(func=cmd_train)
 
@@ -241,11 +274,16 @@ def build_parser() -> argparse.ArgumentParser:
         description="Fly the scenario once per controller and print J1, J2, peak |nz-1|, chattering "
         "index, touchdown sink rate and spread for each (logs kept in DIR).",
     )  # fmt: skip
-    cmp.add_argument("scenario", nargs="?", default=None)
+    cmp.add_argument(
+        "scenario", nargs="?", default=None,
+        help="scenario TOML file, or its name in scripts/ (default: three_ship)",
+    )  # fmt: skip
     cmp.add_argument("--controllers", default="baseline,fuzzy,rmnc,smc",
                      help="comma-separated (default: baseline,fuzzy,rmnc,smc)")  # fmt: skip
-    cmp.add_argument("--out", default="runs/compare", metavar="DIR")
-    cmp.add_argument("--seed", type=seed, default=2)
+    cmp.add_argument(
+        "--out", default="runs/compare", metavar="DIR", help=f"{OUT_HELP} (default: runs/compare)"
+    )
+    cmp.add_argument("--seed", type=seed, default=2, help="random seed (default: 2)")
     add_progress_flag(cmp)
     cmp.set_defaults(func=cmd_compare)
 
@@ -256,25 +294,41 @@ def build_parser() -> argparse.ArgumentParser:
         "its own process (a JSBSim abort costs one run), on a local pool or a Dask cluster. Writes "
         "DIR/runs/*.mcap, DIR/mc_runs.csv (scored from each log) and DIR/mc_summary.json.",
     )  # fmt: skip
-    mc.add_argument("scenario", nargs="?", default=None)
-    mc.add_argument("--runs", type=positive_int, required=True)
+    mc.add_argument(
+        "scenario", nargs="?", default=None,
+        help="scenario TOML file, or its name in scripts/ (default: three_ship)",
+    )  # fmt: skip
+    mc.add_argument("--runs", type=positive_int, required=True, help="number of runs (required)")
     mc.add_argument("--controller", default=None, choices=sorted(CONTROLLERS), metavar="NAME",
-                    help="default: the scenario's controller")  # fmt: skip
-    mc.add_argument("--params", default=None, metavar="FILE")
-    mc.add_argument("--weights", default=None, metavar="FILE")
-    mc.add_argument("--out", required=True, metavar="DIR")
-    mc.add_argument("--seed", type=seed, default=2)
+                    help=f"{', '.join(sorted(CONTROLLERS))} (default: the scenario's [scenario] "
+                    "controller)")  # fmt: skip
     mc.add_argument(
-        "--wind-max-kts", type=nonnegative_float, default=10.0, help="steady wind up to this (10)"
+        "--params", default=None, metavar="FILE",
+        help="controller parameter file (default: the controller's shipped parameters)",
+    )  # fmt: skip
+    mc.add_argument(
+        "--weights", default=None, metavar="FILE",
+        help="trained network for rmnc (default: the shipped weights)",
+    )  # fmt: skip
+    mc.add_argument(
+        "--out", default="runs/mc", metavar="DIR", help=f"{OUT_HELP} (default: runs/mc)"
     )
+    mc.add_argument("--seed", type=seed, default=2, help="root seed of the batch (default: 2)")
+    mc.add_argument(
+        "--wind-max-kts", type=nonnegative_float, default=10.0, metavar="KTS",
+        help="steady wind drawn uniformly up to this, kt (default: 10)",
+    )  # fmt: skip
     mc.add_argument("--turbulence", type=int, default=0, metavar="SEVERITY",
-                    help="Milspec turbulence severity 0 (off) .. 7 (0)")  # fmt: skip
-    mc.add_argument("--turbulence-wind-kts", type=nonnegative_float, default=15.0,
-                    help="wind at 20 ft that scales the turbulence (15)")  # fmt: skip
-    mc.add_argument("--workers", type=positive_int, default=1, help="local processes at once (1)")
+                    help="Milspec turbulence severity 0 (off) .. 7 (default: 0)")  # fmt: skip
+    mc.add_argument("--turbulence-wind-kts", type=nonnegative_float, default=15.0, metavar="KTS",
+                    help="wind at 20 ft that scales the turbulence, kt (default: 15)")  # fmt: skip
     mc.add_argument(
-        "--scheduler", default=None, metavar="tcp://HOST:PORT", help="run on a Dask cluster"
+        "--workers", type=positive_int, default=1, help="local processes at once (default: 1)"
     )
+    mc.add_argument(
+        "--scheduler", default=None, metavar="tcp://HOST:PORT",
+        help="run on this Dask cluster (default: local processes)",
+    )  # fmt: skip
     add_progress_flag(mc)
     add_live_arguments(mc, "one run of the batch (--live-run)")
     mc.add_argument(
@@ -359,14 +413,22 @@ def cmd_train(args: argparse.Namespace) -> int:
 
     if args.hidden < 1 or args.epochs < 1:
         raise InputError("--hidden and --epochs must be >= 1")
+    if args.out.endswith(".json"):  # the old form, --out WEIGHTS.json
+        raise InputError(
+            f"--out {args.out}: --out is the output directory; use --out DIR --name STEM"
+        )
+    if not args.name or "/" in args.name or args.name.startswith("."):
+        raise InputError(f"--name {args.name!r}: must be a plain file stem")
+    weights = _out_dir(args.out) / f"{args.name}.json"
     result = train(
         TrainOptions(
-            tuple(args.runs), args.out, args.hidden, args.combination, args.epochs, args.seed
+            tuple(args.runs), weights, args.hidden, args.combination, args.epochs, args.seed
         )
     )
     frac = ", ".join(f"{100 * f:.2f} %" for f in result.holdout_rms_frac)
-    print(f"wrote {args.out} and {args.out.with_suffix('.png')}: held-out RMS (δT, δe) = {frac} of range, "
+    print(f"trained {weights}: held-out RMS (δT, δe) = {frac} of range, "
           f"{len(result.history)} epochs, stop: {result.stop_reason}")  # fmt: skip
+    _note(f"wrote {weights} and {weights.with_suffix('.png')}")
     return 0
 
 
@@ -464,7 +526,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             return int(exc.code or 0)
         return int(args.func(args))
     except InputError as exc:
-        sys.stderr.write(f"coordland: error: {exc}\n")
+        sys.stderr.write(f"{ERROR_PREFIX}{exc}\n")
         return 2
     except BrokenPipeError:  # e.g. `coordland metrics RUN.mcap | head`
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())

@@ -10,7 +10,7 @@ import sys
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import jsbsim
 import numpy as np
@@ -28,7 +28,9 @@ from coordland.controllers.base import Controller, Observation, PitchCommand, Re
 from coordland.coordination import Coordinator, Guidance
 from coordland.errors import InputError
 from coordland.live.options import LiveOptions
+from coordland.log.scene import GLIDE_SLOPE_DEG, THRESHOLD_CROSSING_HEIGHT_M
 from coordland.log.writer import RowEncoder, RunLogWriter, RunwayDrawing
+from coordland.metrics.config import TouchdownCriteria
 from coordland.model import VehicleModel
 from coordland.paths import jsbsim_root
 from coordland.progress import Progress
@@ -552,5 +554,18 @@ def _drawing(lane: geo.Lane, ref_lat: float, ref_lon: float) -> RunwayDrawing:
     north, east = geo.north_east_m(lane.threshold_lat_deg, lane.threshold_lon_deg, ref_lat, ref_lon)
     return RunwayDrawing(
         name=lane.name, threshold_east_m=east, threshold_north_m=north, heading_deg=lane.heading_deg,
-        length_m=lane.length_m, width_m=lane.width_m,
+        length_m=lane.length_m, width_m=lane.width_m, **_DRAWN_GUIDES,
     )  # fmt: skip
+
+
+#: What the 3D panel draws beside each runway: the autoland's glide path and the touchdown box
+#: of the landing criteria (coordland.metrics.TouchdownCriteria defaults).
+_DRAWN_GUIDES: dict[str, Any] = {
+    "glide_slope_deg": GLIDE_SLOPE_DEG,
+    "threshold_crossing_height_m": THRESHOLD_CROSSING_HEIGHT_M,
+    "touchdown_zone_m": (
+        TouchdownCriteria().x_min_m,
+        TouchdownCriteria().x_max_m,
+        TouchdownCriteria().y_max_abs_m,
+    ),
+}

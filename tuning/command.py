@@ -61,13 +61,19 @@ def tune_main(
         duration_s=duration_s, eval_timeout_s=eval_timeout_s,
     )  # fmt: skip
 
-    def show(stats: GenerationStats) -> None:
-        print(stats.line(), file=sys.stderr, flush=True)
+    from coordland.progress import Progress
 
-    result = tune(
-        config, Path(out_dir), resume=resume, workers=workers, scheduler=scheduler,
-        progress=None if quiet else show, live=live,
-    )  # fmt: skip
+    with Progress(
+        total=n_gen, description=f"tune {controller}", unit="gen", enabled=not quiet
+    ) as bar:
+
+        def show(stats: GenerationStats) -> None:  # the generation line, less its "gen k/n"
+            bar.update(completed=stats.generation, status=stats.line().partition(" | ")[2])
+
+        result = tune(
+            config, Path(out_dir), resume=resume, workers=workers, scheduler=scheduler,
+            progress=show, live=live,
+        )  # fmt: skip
     print(summary(result))
     return 0
 
@@ -90,34 +96,53 @@ def add_tune_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("scenario", nargs="?", default=None, help="scenario (default: three_ship)")
     parser.add_argument(
         "--controller", required=True, choices=TUNABLE_CONTROLLERS, metavar="NAME",
-        help=f"controller to tune: {', '.join(TUNABLE_CONTROLLERS)}",
+        help=f"controller to tune: {', '.join(TUNABLE_CONTROLLERS)} (required)",
     )  # fmt: skip
-    parser.add_argument("--out", required=True, type=Path, metavar="DIR", help="run directory")
-    parser.add_argument("--resume", action="store_true", help="continue the run in DIR")
-    parser.add_argument("--pop", type=positive_int, default=PAPER_POP_SIZE, help="population (70)")
     parser.add_argument(
-        "--generations", type=positive_int, default=PAPER_N_GEN, help="generations (1000)"
+        "--out", default=Path("runs/tune"), type=Path, metavar="DIR",
+        help="directory the command writes into, created if missing; nothing in it is "
+        "overwritten, and one holding another run is refused unless --resume (default: runs/tune)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--resume", action="store_true", help="continue the run in DIR (default: a new run)"
     )
+    parser.add_argument(
+        "--pop", type=positive_int, default=PAPER_POP_SIZE,
+        help=f"population size (default: {PAPER_POP_SIZE}, the paper's Table 3)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--generations", type=positive_int, default=PAPER_N_GEN,
+        help=f"generations (default: {PAPER_N_GEN}, the paper's Table 3)",
+    )  # fmt: skip
     parser.add_argument("--seed", type=int, default=1, help="NSGA-II seed (default: 1)")
     parser.add_argument("--sim-seed", type=int, default=2, help="flight seed (default: 2)")
-    parser.add_argument("--bounds", type=Path, default=None, metavar="FILE", help="bounds file")
     parser.add_argument(
-        "--params", type=Path, default=None, metavar="FILE", help="base parameter file"
-    )
+        "--bounds", type=Path, default=None, metavar="FILE",
+        help="bounds file (default: tuning/data/smc_bounds.json for smc, the fuzzy spec's rule "
+        "for fuzzy)",
+    )  # fmt: skip
     parser.add_argument(
-        "--duration", type=positive_float, default=None, metavar="S", help="flight time limit (s)"
-    )
+        "--params", type=Path, default=None, metavar="FILE",
+        help="base parameter file (default: the controller's shipped parameters)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--duration", type=positive_float, default=None, metavar="S",
+        help="simulated time limit of each flight, s (default: the scenario's duration_s)",
+    )  # fmt: skip
     parser.add_argument(
         "--eval-timeout",
         type=positive_float,
         default=1800.0,
         metavar="S",
-        help="per evaluation (s)",
+        help="wall-clock limit of one evaluation, s (default: 1800)",
     )
-    parser.add_argument("--workers", type=positive_int, default=1, help="local processes at once")
     parser.add_argument(
-        "--scheduler", default=None, metavar="ADDR", help="Dask scheduler, tcp://host:8786"
+        "--workers", type=positive_int, default=1, help="local processes at once (default: 1)"
     )
+    parser.add_argument(
+        "--scheduler", default=None, metavar="tcp://HOST:PORT",
+        help="run on this Dask cluster (default: local processes)",
+    )  # fmt: skip
     parser.add_argument(
         "--no-progress", "--quiet", dest="quiet", action="store_true",
         help="no progress bar or progress lines on stderr (default: shown)",

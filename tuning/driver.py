@@ -120,7 +120,7 @@ class GenerationStats:
         best = (
             f"best J1 {self.best_j1:.4e} J2 {self.best_j2:.4e}"
             if self.feasible
-            else "best J1 - J2 -"
+            else "best: none feasible yet"
         )
         ref = (
             f"ref ({self.hv_ref_j1:.3e}, {self.hv_ref_j2:.3e})"

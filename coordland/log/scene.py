@@ -60,6 +60,13 @@ class RunwayDrawing:
     length_m: float
     width_m: float
     threshold_up_m: float = 0.0
+    #: the glide path to draw (degrees), None: none; it crosses the threshold at
+    #: ``threshold_crossing_height_m`` and is drawn ``glide_path_length_m`` out
+    glide_slope_deg: float | None = None
+    threshold_crossing_height_m: float = 15.24
+    glide_path_length_m: float = 15_000.0
+    #: the touchdown box to draw: (from, to) metres past the threshold, half width (m); None: none
+    touchdown_zone_m: tuple[float, float, float] | None = None
 
     def __post_init__(self) -> None:
         for label, value in (
@@ -73,6 +80,14 @@ class RunwayDrawing:
         for label, value in (("length_m", self.length_m), ("width_m", self.width_m)):
             if not (math.isfinite(value) and value > 0.0):
                 raise ValueError(f"runway {self.name!r}: {label} {value!r} must be > 0")
+        if self.glide_slope_deg is not None and not 0.0 < self.glide_slope_deg < 45.0:
+            raise ValueError(f"runway {self.name!r}: glide_slope_deg {self.glide_slope_deg!r}")
+        if self.touchdown_zone_m is not None:
+            x_min, x_max, half = self.touchdown_zone_m
+            if not (math.isfinite(x_min) and math.isfinite(x_max) and x_min < x_max and half > 0):
+                raise ValueError(
+                    f"runway {self.name!r}: touchdown_zone_m {self.touchdown_zone_m!r}"
+                )
 
 
 def quaternion_xyzw(roll_rad: float, pitch_rad: float, yaw_rad: float) -> tuple[float, ...]:
@@ -221,3 +236,85 @@ def aircraft_entity(vehicle: str, index: int, log_time_ns: int) -> Payload:
         }
     ]
     return _entity(stamp(log_time_ns), vehicle, f"aircraft/{vehicle}", True, cubes, texts)
+
+
+# The glide path the baseline autoland flies (systems/autoland.xml: ap/glideslope/angle-deg 3.0,
+# ap/glideslope/tch-ft 50, threshold crossing height): drawn so the approach reads in 3D.
+GLIDE_SLOPE_DEG = 3.0
+THRESHOLD_CROSSING_HEIGHT_M = 50.0 * FT_TO_M
+GLIDE_PATH_LENGTH_M = 15_000.0  # drawn out to 15 km before the threshold (the starts: ~12 km)
+GLIDE_PATH_TICK_M = 1_000.0  # a tick down to the ground every km, for scale
+_GLIDE_COLOUR = {"r": 1.0, "g": 0.85, "b": 0.2, "a": 0.9}
+_TICK_COLOUR = {"r": 1.0, "g": 0.85, "b": 0.2, "a": 0.35}
+_ZONE_COLOUR = {"r": 0.2, "g": 0.9, "b": 0.3, "a": 0.35}
+
+
+def _line(
+    points: list[tuple[float, float, float]], colour: dict[str, float], thickness: float
+) -> Payload:
+    return {
+        "type": 0,  # LINE_STRIP
+        "pose": {
+            "position": {"x": 0.0, "y": 0.0, "z": 0.0},
+            "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0},
+        },
+        "thickness": thickness,
+        "scale_invariant": True,  # pixels: readable from 100 m and from 10 km
+        "points": [{"x": x, "y": y, "z": z} for x, y, z in points],
+        "color": colour,
+        "colors": [],
+        "indices": [],
+    }
+
+
+def glide_path_entity(runway: RunwayDrawing, log_time_ns: int) -> Payload | None:
+    """The glide path of ``runway`` (its ``glide_slope_deg``), from 15 km out to where it meets
+    the ground past the threshold, with a tick to the ground every kilometre; None without one."""
+    if runway.glide_slope_deg is None:
+        return None
+    heading = math.radians(runway.heading_deg)
+    along_e, along_n = math.sin(heading), math.cos(heading)
+    tan_g = math.tan(math.radians(runway.glide_slope_deg))
+    e0, n0, u0 = runway.threshold_east_m, runway.threshold_north_m, runway.threshold_up_m
+
+    def point(x_m: float) -> tuple[float, float, float]:  # x_m along the lane, + past threshold
+        h = max(0.0, runway.threshold_crossing_height_m - x_m * tan_g)
+        return (e0 + along_e * x_m, n0 + along_n * x_m, u0 + h)
+
+    aim_m = runway.threshold_crossing_height_m / tan_g
+    lines = [_line([point(-runway.glide_path_length_m), point(aim_m)], _GLIDE_COLOUR, 3.0)]
+    x = -GLIDE_PATH_TICK_M
+    while x >= -runway.glide_path_length_m:
+        top = point(x)
+        lines.append(_line([top, (top[0], top[1], u0)], _TICK_COLOUR, 1.5))
+        x -= GLIDE_PATH_TICK_M
+    entity = _entity(stamp(log_time_ns), "world", f"glide_path/{runway.name}", False, [], [])
+    entity["lines"] = lines
+    return entity
+
+
+def touchdown_zone_entity(runway: RunwayDrawing, log_time_ns: int) -> Payload | None:
+    """The touchdown box of the landing criteria (``touchdown_zone_m``: from, to, half width),
+    a translucent green slab on the runway; None without one."""
+    if runway.touchdown_zone_m is None:
+        return None
+    x_min, x_max, half_width = runway.touchdown_zone_m
+    heading = math.radians(runway.heading_deg)
+    along_e, along_n = math.sin(heading), math.cos(heading)
+    mid = 0.5 * (x_min + x_max)
+    centre = (
+        runway.threshold_east_m + along_e * mid,
+        runway.threshold_north_m + along_n * mid,
+        runway.threshold_up_m + MARK_THICKNESS_M,
+    )
+    orientation = quaternion_xyzw(0.0, 0.0, 0.5 * math.pi - heading)
+    cube = _cube(
+        centre, (x_max - x_min, 2.0 * half_width, MARK_THICKNESS_M), orientation, _ZONE_COLOUR
+    )
+    return _entity(stamp(log_time_ns), "world", f"touchdown_zone/{runway.name}", False, [cube], [])
+
+
+def runway_entities(runway: RunwayDrawing, log_time_ns: int) -> list[Payload]:
+    """The runway, its touchdown zone and its glide path (those it has)."""
+    extra = (touchdown_zone_entity(runway, log_time_ns), glide_path_entity(runway, log_time_ns))
+    return [runway_entity(runway, log_time_ns), *(e for e in extra if e is not None)]

@@ -36,7 +36,7 @@ from coordland.log.scene import (
     aircraft_entity,
     colour_rgba,
     flu_in_enu_xyzw,
-    runway_entity,
+    runway_entities,
     stamp,
 )
 
@@ -465,7 +465,7 @@ class RunLogWriter:
             self._time_slow(t_s)
         self._check_open()
         ns = self._epoch_ns + round(t_s * 1e9)
-        entities = [runway_entity(r, ns) for r in runways]
+        entities = [e for r in runways for e in runway_entities(r, ns)]
         entities += [aircraft_entity(v, i, ns) for i, v in enumerate(self.vehicles)]
         self._append(self._scene_ch, ns, dumps_json({"deletions": [], "entities": entities}))
 

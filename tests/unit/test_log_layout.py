@@ -50,6 +50,8 @@ def test_plots_cover_the_three_vehicles(layout: dict[str, Any]) -> None:
         assert field in STATE_FIELDS
         assert values == [f"/{v}/state.{field}" for v in VEHICLES]
         assert [p["color"] for p in config["paths"]] == list(VEHICLE_COLOURS_HEX[:3])
+        # floating legends hid data (a3's start at 2,400 ft): legends sit above the plot
+        assert config["legendDisplay"] == "top"
         fields.add(field)
     assert fields == set(PLOTTED)
 
@@ -59,9 +61,15 @@ def test_map_3d_log_and_raw_panels(layout: dict[str, Any]) -> None:
     (map_id,) = [k for k in config if k.startswith("map!")]
     assert set(config[map_id]["topicColors"]) == {f"/{v}/fix" for v in VEHICLES}
     assert config[map_id]["disabledTopics"] == []
-    (three_d,) = [k for k in config if k.startswith("3D!")]
-    assert config[three_d]["followTf"] == "world"
-    assert set(config[three_d]["topics"]) == {"/scene", "/tf"}
+    # The story: one 3D panel sat 1,500 m from the world origin; on the approach the aircraft
+    # were ~12 km out and off-screen, at touchdown a 14 m model was ~4 px. Now one chase view
+    # per vehicle follows that vehicle's frame at ~120 m.
+    three_d = sorted(k for k in config if k.startswith("3D!"))
+    assert [config[k]["followTf"] for k in three_d] == list(VEHICLES)
+    for k in three_d:
+        assert config[k]["followMode"] in ("follow-pose", "follow-position")
+        assert 60 <= config[k]["cameraState"]["distance"] <= 200
+        assert set(config[k]["topics"]) == {"/scene", "/tf"}
     (log_id,) = [k for k in config if k.startswith("RosOut!")]
     assert config[log_id]["topicToRender"] == "/log"
     (raw_id,) = [k for k in config if k.startswith("RawMessages!")]

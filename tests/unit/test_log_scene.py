@@ -140,3 +140,61 @@ def test_aircraft_is_frame_locked_in_its_own_frame() -> None:
     fuselage = entity["cubes"][0]  # type: ignore[index]
     assert fuselage["size"]["x"] > fuselage["size"]["y"]  # long along the body x (forward) axis
     assert fuselage["color"]["g"] == pytest.approx(0x7F / 255)  # the second colour, orange
+
+
+def test_glide_path_follows_the_autoland_glide_slope() -> None:
+    """The 3D view showed no glide path, so scale and motion were hard to read on approach.
+    The drawn path is the baseline autoland's (systems/autoland.xml), on the lane's heading."""
+    import xml.etree.ElementTree as ET
+
+    from coordland.log.scene import (
+        GLIDE_SLOPE_DEG,
+        THRESHOLD_CROSSING_HEIGHT_M,
+        glide_path_entity,
+        runway_entities,
+    )
+    from coordland.paths import REPO_ROOT
+
+    xml = ET.parse(REPO_ROOT / "systems" / "autoland.xml").getroot()
+    values = {
+        p.text.strip(): float(p.get("value", "nan"))
+        for p in xml.iter("property")
+        if p.text and p.get("value") is not None  # declarations, not uses
+    }
+    assert values["ap/glideslope/angle-deg"] == GLIDE_SLOPE_DEG
+    assert values["ap/glideslope/tch-ft"] * 0.3048 == pytest.approx(THRESHOLD_CROSSING_HEIGHT_M)
+
+    runway = RunwayDrawing("27", 10.0, 20.0, 270.0, 3000.0, 45.0, threshold_up_m=1.0,
+                           glide_slope_deg=3.0, touchdown_zone_m=(61.0, 823.0, 10.0))  # fmt: skip
+    entity = glide_path_entity(runway, 0)
+    assert entity is not None and entity["id"] == "glide_path/27"
+    path, *ticks = entity["lines"]  # type: ignore[misc]
+    start, end = path["points"]
+    tan_g = math.tan(math.radians(3.0))
+    # 15 km out (heading 270: out is east), at the threshold crossing height plus 15 km's climb
+    assert start["x"] == pytest.approx(10.0 + 15_000.0) and start["y"] == pytest.approx(20.0)
+    assert start["z"] == pytest.approx(1.0 + THRESHOLD_CROSSING_HEIGHT_M + 15_000.0 * tan_g)
+    # meets the ground at the aim point past the threshold (west of it)
+    assert end["x"] == pytest.approx(10.0 - THRESHOLD_CROSSING_HEIGHT_M / tan_g)
+    assert end["z"] == pytest.approx(1.0)
+    assert len(ticks) == 15 and all(t["points"][1]["z"] == pytest.approx(1.0) for t in ticks)
+    ids = [e["id"] for e in runway_entities(runway, 0)]
+    assert ids == ["runway/27", "touchdown_zone/27", "glide_path/27"]
+    # without guides, only the runway (what an older caller gets)
+    assert [e["id"] for e in runway_entities(RunwayDrawing("9", 0, 0, 90, 100, 10), 0)] == [
+        "runway/9"
+    ]
+
+
+def test_touchdown_zone_spans_the_criteria_box() -> None:
+    from coordland.log.scene import touchdown_zone_entity
+
+    runway = RunwayDrawing("36", 0.0, 0.0, 0.0, 3000.0, 45.0, touchdown_zone_m=(60.0, 820.0, 10.0))
+    entity = touchdown_zone_entity(runway, 0)
+    assert entity is not None
+    (zone,) = entity["cubes"]  # type: ignore[misc]
+    assert zone["pose"]["position"]["y"] == pytest.approx(440.0)  # along north, mid-box
+    assert zone["size"]["x"] == pytest.approx(760.0) and zone["size"]["y"] == pytest.approx(20.0)
+    assert zone["color"]["a"] < 1.0  # translucent: the runway marks show through
+    with pytest.raises(ValueError, match="touchdown_zone_m"):
+        RunwayDrawing("x", 0.0, 0.0, 0.0, 100.0, 30.0, touchdown_zone_m=(800.0, 60.0, 10.0))

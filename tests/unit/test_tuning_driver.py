@@ -275,7 +275,8 @@ def test_progress_line_format(tmp_path: Path) -> None:
     tune(_config(tmp_path, n_gen=2), tmp_path / "run", evaluate=_evaluator(), progress=seen.append)
     pattern = (
         r"gen (\d+)/2 \| (\d+) new \+ (\d+) cached, (\d+) failed \| [\d.]+ eval/s \| "
-        r"feasible (\d+)/8 \| best J1 \S+ J2 \S+ \| HV \S+ ref \(\S+, \S+\)"
+        r"feasible (\d+)/8 \| (?:best J1 \S+ J2 \S+|best: none feasible yet) \| HV \S+ "
+        r"ref \(\S+, \S+\)"
     )
     for i, stats in enumerate(seen, start=1):
         m = re.fullmatch(pattern, stats.line())
@@ -283,7 +284,8 @@ def test_progress_line_format(tmp_path: Path) -> None:
         assert int(m.group(1)) == i and int(m.group(2)) + int(m.group(3)) == 8
     nothing = replace(seen[0], feasible=0, best_j1=float("nan"), best_j2=float("nan"),
                       hv=0.0, hv_ref_j1=float("nan"), hv_ref_j2=float("nan"))  # fmt: skip
-    assert "best J1 - J2 - | HV 0.0000e+00 ref unset" in nothing.line()
+    # no dash where a number is due: the line says there is no feasible member
+    assert "best: none feasible yet | HV 0.0000e+00 ref unset" in nothing.line()
 
 
 @pytest.mark.unit
