@@ -18,6 +18,7 @@ are paced at ``realtime_factor`` times real time by sleeping in the simulation t
 from __future__ import annotations
 
 import asyncio
+import logging
 import sys
 import threading
 import time
@@ -35,6 +36,8 @@ from websockets.typing import Subprotocol
 from coordland.errors import InputError
 from coordland.live.legacy import V1Hub
 from coordland.live.options import SUBPROTOCOL_SDK, SUBPROTOCOL_V1, LiveOptions
+
+_log = logging.getLogger("coordland.live")
 
 #: Simulated seconds between two Time broadcasts (the viewer's clock follows the run).
 TIME_PERIOD_S = 0.1
@@ -178,6 +181,7 @@ class LiveServer:
         return None
 
     async def _handle(self, ws: ServerConnection) -> None:
+        _log.info("viewer connected from %s with subprotocol %s", ws.remote_address, ws.subprotocol)
         if ws.subprotocol == SUBPROTOCOL_V1:
             await self._hub.serve(ws)
         elif ws.subprotocol == SUBPROTOCOL_SDK and self._sdk is not None:

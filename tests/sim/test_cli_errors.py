@@ -153,7 +153,7 @@ def test_truncated_and_foreign_logs(tmp_path: Path, capsys: pytest.CaptureFixtur
     foreign.write_bytes(b"\x89MCAP0\r\n" + bytes(100))
     code, err = run_cli(capsys, "metrics", str(foreign))
     assert code == 2 and "foreign.mcap" in one_line(err)
-    code, err = run_cli(capsys, "train", "--from", str(foreign), "--out", str(tmp_path / "w.json"))
+    code, err = run_cli(capsys, "train", "--from", str(foreign), "--out", str(tmp_path / "w"))
     assert code == 2 and "foreign.mcap" in one_line(err)
 
 
