@@ -11,6 +11,7 @@ Stories:
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import pytest
@@ -66,16 +67,24 @@ def test_metrics_json_with_out_is_one_document(
 def test_check_modes_on_the_thin_layer_run(
     capsys: pytest.CaptureFixture[str], thin_log: Path, check: str | None, status: int
 ) -> None:
+    from coordland.log.reader import read_run
+    from coordland.metrics import compute_metrics
+    from coordland.summary import table2_failures
+
+    failures = table2_failures(compute_metrics(read_run(thin_log)))
+    assert failures, "the thin-layer run is expected to chatter through a Table 2 band"
     argv = ["metrics", str(thin_log), "--check"] + ([check] if check else [])
     assert main(argv) == status
-    out = capsys.readouterr().out
-    lines = out.splitlines()
-    # the failed constraints are named with each vehicle's value and the limit
-    x_theta = next(ln for ln in lines if ln.strip().startswith("X_theta"))
-    assert "a1 " in x_theta and "(limit 0.5 deg)" in x_theta
-    assert any(ln.strip().startswith("X_q") for ln in lines)
+    lines = capsys.readouterr().out.splitlines()
+    # every violated constraint is named, with each failing vehicle's value and the limit
+    for f in failures:
+        assert f.value > f.limit or not math.isfinite(f.value)
+        row = next(ln for ln in lines if ln.strip().startswith(f.name + " "))
+        assert f"{f.vehicle} {f.value:.3g}" in row and f"(limit {f.limit:.3g} {f.unit})" in row
     verdict = lines[-1]
     assert verdict.startswith(f"verdict ({check or 'all'}): {'PASS' if status == 0 else 'FAIL'}")
+    if check != "touchdown":
+        assert all(f.name in verdict for f in failures)
 
 
 def test_without_check_the_status_is_0_and_the_verdict_still_printed(
