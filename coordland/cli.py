@@ -256,8 +256,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="MCAP logs flown by --controller fuzzy (required)")  # fmt: skip
     tr.add_argument(
         "--out", default="runs/train", metavar="DIR",
-        help=f"writes DIR/NAME.json (the weights) and DIR/NAME.png: {OUT_HELP} "
-        "(default: runs/train)",
+        help=f"writes DIR/NAME.json (the weights) and DIR/NAME.png: {OUT_HELP}; the older "
+        "form --out FILE.json still names the weights file (default: runs/train)",
     )  # fmt: skip
     tr.add_argument(
         "--name", default="rmnc_weights", metavar="NAME",
@@ -447,13 +447,12 @@ def cmd_train(args: argparse.Namespace) -> int:
 
     if args.hidden < 1 or args.epochs < 1:
         raise InputError("--hidden and --epochs must be >= 1")
-    if args.out.endswith(".json"):  # the old form, --out WEIGHTS.json
-        raise InputError(
-            f"--out {args.out}: --out is the output directory; use --out DIR --name STEM"
-        )
     if not args.name or "/" in args.name or args.name.startswith("."):
         raise InputError(f"--name {args.name!r}: must be a plain file stem")
-    weights = _out_dir(args.out) / f"{args.name}.json"
+    if args.out.endswith(".json"):  # the older form, --out WEIGHTS.json, still accepted
+        weights = Path(args.out)
+    else:
+        weights = _out_dir(args.out) / f"{args.name}.json"
     result = train(
         TrainOptions(
             tuple(args.runs), weights, args.hidden, args.combination, args.epochs, args.seed

@@ -84,6 +84,7 @@ class Progress:
         self._rich: _RichProgress | None = None
         self._task: object = None
         self._open = False
+        self._lines = 0  # plain lines written
 
     # -- context manager -------------------------------------------------------------------
     def __enter__(self) -> Progress:
@@ -178,6 +179,8 @@ class Progress:
             self._rich.stop()
             self._rich = None
             return
+        if self.completed == 0 and not self.status and not self._lines:
+            return  # nothing happened (bad input stopped the command): no line, only its error
         self._plain_line(self._clock())
 
     # -- plain mode ----------------------------------------------------------------------
@@ -196,3 +199,4 @@ class Progress:
             parts.append(self.status)
         stream.write("  ".join(parts) + "\n")
         stream.flush()
+        self._lines += 1

@@ -135,3 +135,13 @@ def test_terminal_mode_under_a_real_pty() -> None:
     final = _last_frame(text)
     assert "mc smc" in final and "100%" in final and "4/4" in final, final
     assert "done 4 · failed 0" in final, final
+
+
+def test_plain_mode_is_silent_when_bad_input_stops_the_command_at_once() -> None:
+    """`tune --bounds OTHER.json` printed "tune fuzzy 0 % (0/1000 gen)" above its one-line
+    error: a command stopped before any work says only what stopped it."""
+    out = io.StringIO()
+    with pytest.raises(ValueError):
+        with Progress(1000, "tune fuzzy", "gen", terminal=False, stream=out):
+            raise ValueError("bounds file is for controller 'smc'")
+    assert out.getvalue() == ""
