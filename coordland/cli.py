@@ -55,6 +55,15 @@ def _out_dir(text: str) -> Path:
     return path
 
 
+def _augmentation(text: str) -> tuple[str, ...]:
+    from coordland.controllers.error_map import parse_augmentation
+
+    try:
+        return parse_augmentation(text)
+    except InputError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
 def add_progress_flag(parser: argparse.ArgumentParser) -> None:
     """``--no-progress`` (alias ``--quiet``): no progress display on stderr. Every subcommand
     has it; without it a terminal gets a live bar and a pipe a plain line every ~10 s."""
@@ -200,6 +209,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="trained network for rmnc (default: the shipped controllers/data/rmnc_default.json)",
     )  # fmt: skip
     run.add_argument(
+        "--augmentation", type=_augmentation, default=None, metavar="none|NAME[,NAME...]",
+        help="helper loops of fuzzy/rmnc around the map: none, all, or damper, integral, "
+        "alpha_filter (default: the parameter file's augmentation block)",
+    )  # fmt: skip
+    run.add_argument(
         "--duration", type=duration_s, default=None, metavar="S",
         help="simulated time limit in s (default: the scenario's duration_s)",
     )  # fmt: skip
@@ -279,6 +293,14 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument(
         "--seed", type=seed, default=2, help="seed of the initial weights and split (default: 2)"
     )
+    tr.add_argument("--holdout", nargs="+", default=(), metavar="VEHICLE",
+                    help="hold out these vehicles' whole flights (early stopping, in-distribution "
+                    "error); default: a random 20 %% of the samples")  # fmt: skip
+    tr.add_argument("--test", nargs="+", type=Path, default=(), metavar="RUN",
+                    help="fuzzy logs never trained on: their error is reported (out of "
+                    "distribution) (default: none)")  # fmt: skip
+    tr.add_argument("--teacher-params", type=Path, default=None, metavar="FILE",
+                    help="the teacher's fuzzy file the logs were flown with (default: the shipped one)")  # fmt: skip
     add_progress_flag(tr)
     tr.set_defaults(func=cmd_train)
 
@@ -421,12 +443,27 @@ def cmd_train(args: argparse.Namespace) -> int:
         weights = _out_dir(args.out) / f"{args.name}.json"
     result = train(
         TrainOptions(
-            tuple(args.runs), weights, args.hidden, args.combination, args.epochs, args.seed
-        )
+            tuple(args.runs),
+            weights,
+            args.hidden,
+            args.combination,
+            args.epochs,
+            args.seed,
+            tuple(args.holdout),
+            tuple(args.test),
+            args.teacher_params,
+        )  # fmt: skip
     )
-    frac = ", ".join(f"{100 * f:.2f} %" for f in result.holdout_rms_frac)
-    print(f"trained {weights}: held-out RMS (δT, δe) = {frac} of range, "
-          f"{len(result.history)} epochs, stop: {result.stop_reason}")  # fmt: skip
+    print(f"trained {weights}: {len(result.history)} epochs, stop: {result.stop_reason}")
+    from coordland.controllers.rmnc.network import load_weights
+
+    evaluation = load_weights(weights).metadata.get("evaluation", {})
+    assert isinstance(evaluation, dict)
+    for name, ev in evaluation.items():
+        rms = ", ".join(f"{r:.4f}" for r in ev["rms_deg"])
+        frac = ", ".join(f"{100 * f:.2f} %" for f in ev["rms_frac_of_range"])
+        print(f"  {name}: {len(ev['flights'])} flights, {ev['n_samples']} samples, RMS (δT, δe) = "
+              f"{rms} deg ({frac} of range)")  # fmt: skip
     _note(f"wrote {weights} and {weights.with_suffix('.png')}")
     return 0
 
@@ -484,7 +521,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         resolve_scenario_path(args.scenario, root / "scripts"), root / "scripts"
     )
     args.controller = args.controller or scenario.controller
-    make = controller_factory(args.controller, ControllerOptions(args.params, args.weights))
+    make = controller_factory(
+        args.controller, ControllerOptions(args.params, args.weights, args.augmentation)
+    )
     out_dir = _out_dir(args.out)
     stem = args.name if args.name is not None else f"{scenario.name}_{args.controller}_s{args.seed}"
     if not stem or "/" in stem or stem.startswith("."):
