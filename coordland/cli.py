@@ -9,7 +9,7 @@ import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from coordland import __version__
 from coordland.argtypes import (
@@ -17,18 +17,28 @@ from coordland.argtypes import (
     file_stem,
     int_in,
     nonnegative_float,
+    positive_float,
     positive_int,
     seed,
 )
 from coordland.errors import InputError
 from coordland.log.lock import KEPT_NOTE, move_aside_stale
 
+if TYPE_CHECKING:
+    from coordland.live.options import LiveOptions
+    from coordland.metrics import RunMetrics
+
+
+#: How every error line starts (argparse usage errors and InputError alike).
+ERROR_PREFIX = "coordland: error: "
+
 
 class _Parser(argparse.ArgumentParser):
     """argparse with one-line errors and exit status 2."""
 
     def error(self, message: str) -> None:  # type: ignore[override]
-        sys.stderr.write(f"{self.prog}: error: {message} (see --help)\n")
+        # the prefix of every coordland error, usage errors and bad input alike
+        sys.stderr.write(f"{ERROR_PREFIX}{message} (see {self.prog} --help)\n")
         raise SystemExit(2)
 
 
@@ -61,6 +71,78 @@ def add_progress_flag(parser: argparse.ArgumentParser) -> None:
         "--no-progress", "--quiet", dest="no_progress", action="store_true",
         help="no progress bar or progress lines on stderr (default: shown)",
     )  # fmt: skip
+
+
+OUT_HELP = "directory the command writes into, created if missing; nothing in it is overwritten"
+
+
+def add_check_argument(parser: argparse.ArgumentParser) -> None:
+    from coordland.summary import CHECKS
+
+    parser.add_argument(
+        "--check", nargs="?", const="all", default=None, choices=CHECKS, metavar="WHAT",
+        help="exit status 1 unless the run passes: touchdown (every vehicle inside the touchdown "
+        "criteria), table2 (every Table 2 constraint met by every vehicle) or all (both; what a "
+        "bare --check means) (default: no check, status 0)",
+    )  # fmt: skip
+
+
+def _note(text: str) -> None:
+    """A "wrote ..." line: stderr, so stdout carries only the result (one JSON document with
+    --json)."""
+    sys.stderr.write(text + "\n")
+
+
+def report_run(metrics: RunMetrics, as_json: bool, check: str | None, table: str) -> int:
+    """Print the metrics (``table``, or JSON), the Table 2 failures and the verdict; return the
+    exit status of ``--check``."""
+    from coordland.metrics import CONSTRAINT_NAMES
+    from coordland.summary import table2_failures, table2_report, verdict
+
+    failures = table2_failures(metrics)
+    result = verdict(metrics, failures, check or "all")
+    if as_json:
+        doc = metrics.to_dict()
+        doc["table2_failures"] = [f.to_dict() for f in failures]
+        doc["verdict"] = result.to_dict()
+        print(json.dumps(doc, indent=2, allow_nan=False, default=str))
+    else:
+        print(table)
+        print(table2_report(failures, len(CONSTRAINT_NAMES)))
+        print(result.line)
+    return 0 if check is None or result.passed else 1
+
+
+def add_live_arguments(parser: argparse.ArgumentParser, what: str = "the run") -> None:
+    """``--live``, ``--live-host``, ``--live-port``, ``--realtime-factor`` (coordland.live)."""
+    from coordland.live.options import DEFAULT_HOST, DEFAULT_PORT, DEFAULT_REALTIME_FACTOR
+
+    parser.add_argument(
+        "--live", action="store_true",
+        help=f"serve {what} over the Foxglove WebSocket protocol while it flies (subprotocols "
+        "foxglove.sdk.v1 and foxglove.websocket.v1; default: off)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--live-host", default=DEFAULT_HOST, metavar="ADDR",
+        help=f"address the live view listens on (default: {DEFAULT_HOST})",
+    )  # fmt: skip
+    parser.add_argument(
+        "--live-port", type=int, default=DEFAULT_PORT, metavar="PORT",
+        help=f"port of the live view (default: {DEFAULT_PORT})",
+    )  # fmt: skip
+    parser.add_argument(
+        "--realtime-factor", type=positive_float, default=DEFAULT_REALTIME_FACTOR, metavar="X",
+        help="pace the live run at X times real time (default: 1; only with --live)",
+    )  # fmt: skip
+
+
+def live_from_args(args: argparse.Namespace) -> LiveOptions | None:
+    """The LiveOptions of ``--live`` (None without it); bad values raise InputError."""
+    from coordland.live.options import LiveOptions
+
+    if not args.live:
+        return None
+    return LiveOptions(args.live_host, args.live_port, args.realtime_factor)
 
 
 def parameters_record(params: Path | None, weights: Path | None) -> str:
@@ -112,43 +194,46 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"longitudinal controller: {', '.join(sorted(CONTROLLERS))} (default: the "
         "scenario's [scenario] controller, baseline if it names none)",
     )  # fmt: skip
-    run.add_argument(
-        "--out", default="runs", metavar="DIR", help="output directory (default: runs)"
-    )
+    run.add_argument("--out", default="runs", metavar="DIR", help=f"{OUT_HELP} (default: runs)")
     run.add_argument("--seed", type=seed, default=2, help="random seed (default: 2)")
     run.add_argument(
         "--name", type=file_stem, default=None,
         help="log file stem (default: SCENARIO_CONTROLLER_sSEED)",
     )  # fmt: skip
     run.add_argument(
-        "--params", type=Path, default=None, metavar="FILE", help="controller parameter file"
-    )
+        "--params", type=Path, default=None, metavar="FILE",
+        help="controller parameter file (default: the controller's shipped parameters)",
+    )  # fmt: skip
     run.add_argument(
-        "--weights", type=Path, default=None, metavar="FILE", help="trained network (rmnc)"
-    )
+        "--weights", type=Path, default=None, metavar="FILE",
+        help="trained network for rmnc (default: the shipped controllers/data/rmnc_default.json)",
+    )  # fmt: skip
     run.add_argument(
         "--augmentation", type=_augmentation, default=None, metavar="none|NAME[,NAME...]",
         help="helper loops of fuzzy/rmnc around the map: none, all, or damper, integral, "
         "alpha_filter (default: the parameter file's augmentation block)",
     )  # fmt: skip
     run.add_argument(
-        "--duration", type=duration_s, default=None, metavar="S", help="time limit override (s)"
-    )
-    add_progress_flag(run)
-    run.add_argument(
-        "--check", action="store_true",
-        help="exit status 1 unless every vehicle meets the touchdown criteria",
+        "--duration", type=duration_s, default=None, metavar="S",
+        help="simulated time limit in s (default: the scenario's duration_s)",
     )  # fmt: skip
+    add_progress_flag(run)
+    add_check_argument(run)
     run.add_argument(
-        "--json", action="store_true", help="print the metrics as JSON instead of a table"
-    )
+        "--json", action="store_true",
+        help="print the metrics, Table 2 failures and verdict as one JSON document on stdout "
+        "(default: a table)",
+    )  # fmt: skip
     run.add_argument(
         "--no-coordination", action="store_true",
-        help="fly without the coordination layer (each vehicle its own approach)",
+        help="fly without the coordination layer, each vehicle its own approach (default: "
+        "the scenario's [coordination] enabled)",
     )  # fmt: skip
     run.add_argument(
-        "--plot", action="store_true", help="also write NAME.png (altitudes, speeds, ...)"
-    )
+        "--plot", action="store_true",
+        help="also write DIR/NAME.png: altitudes, speeds, ... (default: no plot)",
+    )  # fmt: skip
+    add_live_arguments(run)
     run.set_defaults(func=cmd_run)
 
     met = sub.add_parser(
@@ -156,14 +241,23 @@ def build_parser() -> argparse.ArgumentParser:
         description="Read a run's MCAP log and print its landing metrics (touchdown, J1/J2, Table 2 "
         "deviations, overshoot, rise time, consensus); optionally write them as CSV and JSON.",
     )  # fmt: skip
-    met.add_argument("log", type=Path, help="RUN.mcap")
     met.add_argument(
-        "--out", default=None, metavar="DIR", help="write RUN.metrics.csv and .json here"
+        "log", type=Path, help="RUN.mcap, or RUN.mcap.partial with --allow-partial (required)"
     )
-    met.add_argument("--json", action="store_true", help="print JSON instead of a table")
     met.add_argument(
-        "--allow-partial", action="store_true", help="read an incomplete (.partial) log"
-    )
+        "--out", default=None, metavar="DIR",
+        help=f"also write RUN.metrics.csv and RUN.metrics.json: {OUT_HELP} (default: none "
+        "written; metrics only reads)",
+    )  # fmt: skip
+    met.add_argument(
+        "--json", action="store_true",
+        help="print one JSON document on stdout instead of a table (default: a table)",
+    )  # fmt: skip
+    met.add_argument(
+        "--allow-partial", action="store_true",
+        help="read an incomplete (.partial) log (default: refuse it)",
+    )  # fmt: skip
+    add_check_argument(met)
     add_progress_flag(met)
     met.set_defaults(func=cmd_metrics)
 
@@ -173,26 +267,38 @@ def build_parser() -> argparse.ArgumentParser:
         "fuzzy controller did in the given run logs; write the weights file and a PNG of the fit.",
     )  # fmt: skip
     tr.add_argument("--from", dest="runs", nargs="+", type=Path, required=True, metavar="RUN",
-                    help="MCAP logs flown by --controller fuzzy")  # fmt: skip
+                    help="MCAP logs flown by --controller fuzzy (required)")  # fmt: skip
     tr.add_argument(
-        "--out", type=Path, required=True, metavar="WEIGHTS", help="weights file (.json)"
-    )
+        "--out", default="runs/train", metavar="DIR",
+        help=f"writes DIR/NAME.json (the weights) and DIR/NAME.png: {OUT_HELP}; the older "
+        "form --out FILE.json still names the weights file (default: runs/train)",
+    )  # fmt: skip
     tr.add_argument(
-        "--hidden",
-        type=int_in(1, 1000, "rough neurons"),
-        default=12,
-        help="rough neurons in the hidden layer (12)",
-    )
+        "--name", default="rmnc_weights", metavar="NAME",
+        help="file stem of the weights and the PNG (default: rmnc_weights)",
+    )  # fmt: skip
+    tr.add_argument(
+        "--hidden", type=int_in(1, 1000, "rough neurons"), default=12,
+        help="rough neurons in the hidden layer (default: 12)",
+    )  # fmt: skip
     tr.add_argument("--combination", choices=("average", "weighted"), default="average",
-                    help="combine upper/lower neurons by averaging (paper) or a trained weight")  # fmt: skip
-    tr.add_argument("--epochs", type=int_in(1, 100_000, "LM epochs"), default=300,
-                    help="maximum LM epochs (300)")  # fmt: skip
-    tr.add_argument("--seed", type=seed, default=2)
+                    help="combine upper/lower neurons by averaging (the paper) or a trained "
+                    "weight (default: average)")  # fmt: skip
+    tr.add_argument(
+        "--epochs",
+        type=int_in(1, 100_000, "LM epochs"),
+        default=300,
+        help="maximum LM epochs (default: 300)",
+    )
+    tr.add_argument(
+        "--seed", type=seed, default=2, help="seed of the initial weights and split (default: 2)"
+    )
     tr.add_argument("--holdout", nargs="+", default=(), metavar="VEHICLE",
                     help="hold out these vehicles' whole flights (early stopping, in-distribution "
                     "error); default: a random 20 %% of the samples")  # fmt: skip
     tr.add_argument("--test", nargs="+", type=Path, default=(), metavar="RUN",
-                    help="fuzzy logs never trained on: their error is reported (out of distribution)")  # fmt: skip
+                    help="fuzzy logs never trained on: their error is reported (out of "
+                    "distribution) (default: none)")  # fmt: skip
     tr.add_argument("--teacher-params", type=Path, default=None, metavar="FILE",
                     help="the teacher's fuzzy file the logs were flown with (default: the shipped one)")  # fmt: skip
     add_progress_flag(tr)
@@ -203,11 +309,16 @@ def build_parser() -> argparse.ArgumentParser:
         description="Fly the scenario once per controller and print J1, J2, peak |nz-1|, chattering "
         "index, touchdown sink rate and spread for each (logs kept in DIR).",
     )  # fmt: skip
-    cmp.add_argument("scenario", nargs="?", default=None)
+    cmp.add_argument(
+        "scenario", nargs="?", default=None,
+        help="scenario TOML file, or its name in scripts/ (default: three_ship)",
+    )  # fmt: skip
     cmp.add_argument("--controllers", default="baseline,fuzzy,rmnc,smc",
                      help="comma-separated (default: baseline,fuzzy,rmnc,smc)")  # fmt: skip
-    cmp.add_argument("--out", default="runs/compare", metavar="DIR")
-    cmp.add_argument("--seed", type=seed, default=2)
+    cmp.add_argument(
+        "--out", default="runs/compare", metavar="DIR", help=f"{OUT_HELP} (default: runs/compare)"
+    )
+    cmp.add_argument("--seed", type=seed, default=2, help="random seed (default: 2)")
     add_progress_flag(cmp)
     cmp.set_defaults(func=cmd_compare)
 
@@ -220,30 +331,52 @@ def build_parser() -> argparse.ArgumentParser:
         "DIR/runs/CONTROLLER/mc_KKKK.mcap, DIR/mc_runs.csv and .parquet, DIR/mc_summary.json and "
         "PNG figures. Exit 0: every run flown; 1: some run could not be flown; 2: bad input.",
     )  # fmt: skip
-    mc.add_argument("scenario", nargs="?", default=None)
     mc.add_argument(
-        "--campaign", default=None, metavar="FILE", help="campaign TOML (scripts/campaigns/*.toml)"
-    )
-    mc.add_argument("--runs", type=positive_int, default=None)
+        "scenario", nargs="?", default=None,
+        help="scenario TOML file, or its name in scripts/ (default: three_ship)",
+    )  # fmt: skip
+    mc.add_argument(
+        "--campaign", default=None, metavar="FILE",
+        help="campaign TOML, scripts/campaigns/*.toml (default: a one-controller campaign from "
+        "the flags below)",
+    )  # fmt: skip
+    mc.add_argument(
+        "--runs", type=positive_int, default=None,
+        help="number of runs (required without --campaign; default: the campaign's)",
+    )  # fmt: skip
     mc.add_argument("--controller", default=None, choices=sorted(CONTROLLERS), metavar="NAME",
-                    help="default: the scenario's controller")  # fmt: skip
-    mc.add_argument("--params", default=None, metavar="FILE")
-    mc.add_argument("--weights", default=None, metavar="FILE")
-    mc.add_argument("--out", required=True, metavar="DIR")
-    mc.add_argument("--seed", type=seed, default=2)
+                    help=f"{', '.join(sorted(CONTROLLERS))} (default: the scenario's [scenario] "
+                    "controller)")  # fmt: skip
     mc.add_argument(
-        "--wind-max-kts", type=nonnegative_float, default=10.0, help="steady wind up to this (10)"
+        "--params", default=None, metavar="FILE",
+        help="controller parameter file (default: the controller's shipped parameters)",
+    )  # fmt: skip
+    mc.add_argument(
+        "--weights", default=None, metavar="FILE",
+        help="trained network for rmnc (default: the shipped weights)",
+    )  # fmt: skip
+    mc.add_argument(
+        "--out", default="runs/mc", metavar="DIR", help=f"{OUT_HELP} (default: runs/mc)"
     )
+    mc.add_argument("--seed", type=seed, default=2, help="root seed of the batch (default: 2)")
+    mc.add_argument(
+        "--wind-max-kts", type=nonnegative_float, default=10.0, metavar="KTS",
+        help="steady wind drawn uniformly up to this, kt (default: 10)",
+    )  # fmt: skip
     mc.add_argument("--turbulence", type=int_in(0, 7, "Milspec severity"), default=0, metavar="SEVERITY",
-                    help="Milspec turbulence severity 0 (off) .. 7 (0)")  # fmt: skip
-    mc.add_argument("--turbulence-wind-kts", type=nonnegative_float, default=15.0,
-                    help="wind at 20 ft that scales the turbulence (15)")  # fmt: skip
-    mc.add_argument("--workers", type=positive_int, default=1, help="local processes at once (1)")
+                    help="Milspec turbulence severity 0 (off) .. 7 (default: 0)")  # fmt: skip
+    mc.add_argument("--turbulence-wind-kts", type=nonnegative_float, default=15.0, metavar="KTS",
+                    help="wind at 20 ft that scales the turbulence, kt (default: 15)")  # fmt: skip
     mc.add_argument(
-        "--scheduler", default=None, metavar="tcp://HOST:PORT", help="run on a Dask cluster"
+        "--workers", type=positive_int, default=1, help="local processes at once (default: 1)"
     )
+    mc.add_argument(
+        "--scheduler", default=None, metavar="tcp://HOST:PORT",
+        help="run on this Dask cluster (default: local processes)",
+    )  # fmt: skip
     mc.add_argument("--resume", action="store_true",
-                    help="continue the campaign in DIR (after a kill): done runs are kept")  # fmt: skip
+                    help="continue the campaign in DIR after a kill, done runs kept (default: "
+                    "a new campaign)")  # fmt: skip
     add_progress_flag(mc)
     mc.set_defaults(func=cmd_mc)
 
@@ -290,14 +423,11 @@ def cmd_metrics(args: argparse.Namespace) -> int:
             if (out_dir / f"{stem}{ext}").exists():
                 raise InputError(f"{out_dir / (stem + ext)} exists; refusing to overwrite it")
     metrics = metrics_from_file(args.log, allow_incomplete=args.allow_partial)
-    if args.json:
-        print(json.dumps(metrics.to_dict(), indent=2, allow_nan=False, default=str))
-    else:
-        print(metrics.format_table())
+    status = report_run(metrics, args.json, args.check, metrics.format_table())
     if out_dir is not None:
         for p in write_metrics(metrics, out_dir, stem):
-            print(f"wrote {p}")
-    return 0
+            _note(f"wrote {p}")
+    return status
 
 
 def cmd_train(args: argparse.Namespace) -> int:
@@ -305,10 +435,16 @@ def cmd_train(args: argparse.Namespace) -> int:
 
     if args.hidden < 1 or args.epochs < 1:
         raise InputError("--hidden and --epochs must be >= 1")
+    if not args.name or "/" in args.name or args.name.startswith("."):
+        raise InputError(f"--name {args.name!r}: must be a plain file stem")
+    if args.out.endswith(".json"):  # the older form, --out WEIGHTS.json, still accepted
+        weights = Path(args.out)
+    else:
+        weights = _out_dir(args.out) / f"{args.name}.json"
     result = train(
         TrainOptions(
             tuple(args.runs),
-            args.out,
+            weights,
             args.hidden,
             args.combination,
             args.epochs,
@@ -318,17 +454,17 @@ def cmd_train(args: argparse.Namespace) -> int:
             args.teacher_params,
         )  # fmt: skip
     )
-    print(f"wrote {args.out} and {args.out.with_suffix('.png')}: {len(result.history)} epochs, "
-          f"stop: {result.stop_reason}")  # fmt: skip
+    print(f"trained {weights}: {len(result.history)} epochs, stop: {result.stop_reason}")
     from coordland.controllers.rmnc.network import load_weights
 
-    evaluation = load_weights(args.out).metadata.get("evaluation", {})
+    evaluation = load_weights(weights).metadata.get("evaluation", {})
     assert isinstance(evaluation, dict)
     for name, ev in evaluation.items():
         rms = ", ".join(f"{r:.4f}" for r in ev["rms_deg"])
         frac = ", ".join(f"{100 * f:.2f} %" for f in ev["rms_frac_of_range"])
         print(f"  {name}: {len(ev['flights'])} flights, {ev['n_samples']} samples, RMS (δT, δe) = "
               f"{rms} deg ({frac} of range)")  # fmt: skip
+    _note(f"wrote {weights} and {weights.with_suffix('.png')}")
     return 0
 
 
@@ -403,7 +539,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     params = parameters_record(args.params, args.weights)
     options = RunOptions(
         out_path=out_path, seed=args.seed, parameters=params,
-        progress=not args.no_progress, duration_s=args.duration,
+        progress=not args.no_progress, duration_s=args.duration, live=live_from_args(args),
     )  # fmt: skip
     if args.no_coordination:
         scenario = dataclasses.replace(
@@ -415,21 +551,16 @@ def cmd_run(args: argparse.Namespace) -> int:
     result = _fly(run_scenario, scenario, make, args.controller, options)
     run = read_run(result.path)
     metrics = compute_metrics(run)
-    if args.json:
-        print(json.dumps(metrics.to_dict(), indent=2, allow_nan=False, default=str))
-    else:
-        print(f"run: {result.path}  end: {result.end_reason}  simulated {result.sim_time_s:.1f} s")
-        print(run_summary(metrics))
+    head = f"run: {result.path}  end: {result.end_reason}  simulated {result.sim_time_s:.1f} s"
+    status = report_run(metrics, args.json, args.check, f"{head}\n{run_summary(metrics)}")
     if args.plot:
         from coordland.atomic import atomic_paths
         from coordland.plots import plot_run
 
         with atomic_paths([png]) as (png_tmp,):  # never a half-written figure
             plot_run(run, png_tmp)
-        print(f"wrote {png}")
-    if args.check and not all(v.landed for v in metrics.vehicles.values()):
-        return 1
-    return 0
+        _note(f"wrote {png}")
+    return status
 
 
 def _fly(run_scenario: Any, scenario: Any, make: Any, controller: str, options: Any) -> Any:
@@ -468,7 +599,7 @@ def _main(argv: Sequence[str] | None) -> int:
             return int(exc.code or 0)
         return int(args.func(args))
     except InputError as exc:
-        sys.stderr.write(f"coordland: error: {exc}\n")
+        sys.stderr.write(f"{ERROR_PREFIX}{exc}\n")
         return 2
     except BrokenPipeError:  # e.g. `coordland metrics RUN.mcap | head`
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())

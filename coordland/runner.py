@@ -12,6 +12,7 @@ import sys
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import jsbsim
 import numpy as np
@@ -33,13 +34,19 @@ from coordland.controllers.base import Controller, Observation, PitchCommand, Re
 from coordland.coordination import Coordinator, Guidance
 from coordland.errors import InputError
 from coordland.hooks import RunHooks
+from coordland.live.options import LiveOptions
 from coordland.log.background import LogWriter, open_run_log
-from coordland.log.writer import RowEncoder, RunwayDrawing
+from coordland.log.scene import GLIDE_SLOPE_DEG, THRESHOLD_CROSSING_HEIGHT_M
+from coordland.log.writer import RowEncoder, RunLogWriter, RunwayDrawing
+from coordland.metrics.config import TouchdownCriteria
 from coordland.model import VehicleModel
 from coordland.paths import jsbsim_root
 from coordland.progress import Progress
 from coordland.runinfo import run_metadata
 from coordland.scenario import Scenario
+
+if TYPE_CHECKING:
+    from coordland.live.server import LiveServer
 
 jsbsim.FGJSBBase().debug_lvl = 0  # no start-up banner on stdout
 
@@ -62,6 +69,8 @@ class RunOptions:
     parameters: str = ""  # parameter description stored in the metadata (JSON text)
     progress: bool = False
     duration_s: float | None = None  # overrides the scenario's time limit
+    #: serve the run live over the Foxglove WebSocket protocol (coordland.live); None: no
+    live: LiveOptions | None = None
     #: JSBSim properties set on every vehicle after trim (wind, turbulence of a Monte Carlo run);
     #: each must exist in the loaded model, else InputError
     properties: tuple[tuple[str, float], ...] = ()
@@ -173,6 +182,20 @@ def _progress_status(flights: list[Flight], end: str | None = None) -> str:
 
 
 @contextlib.contextmanager
+def _live_view(live: LiveOptions | None, name: str) -> Iterator[LiveServer | None]:
+    """The live server of ``RunOptions.live`` (started before the log is opened, so a port in
+    use costs no file), or None."""
+    if live is None:
+        yield None
+        return
+    from coordland.live.server import LiveServer, announce
+
+    with LiveServer(live, name=f"coordland {name}") as server:
+        announce(server)
+        yield server
+
+
+@contextlib.contextmanager
 def _quiet_stdout() -> Iterator[None]:
     """Send the C-level stdout of JSBSim (script event notices, load warnings) to /dev/null
     while the run flies: the log has the events, and the CLI's own output stays readable."""
@@ -256,8 +279,10 @@ def _run_scenario(
     )
     next_progress_s = 0.0
     with (
+        _live_view(options.live, scenario.name) as live,
         progress,
-        open_run_log(
+        # the live view needs the bytes here, in this process: the in-process writer (same file)
+        (RunLogWriter if options.live is not None else open_run_log)(
             options.out_path,
             vehicles=[f.vehicle.name for f in flights],
             metadata=metadata,
@@ -265,6 +290,9 @@ def _run_scenario(
             attachments={scenario.path.name: scenario.text.encode()},
         ) as log,
     ):
+        if live is not None:  # the live view mirrors the log's channels and bytes
+            assert isinstance(log, RunLogWriter)
+            log.add_listener(live)
         log.scene(0.0, [_drawing(lane, ref_lat, ref_lon) for lane in lanes.values()])
         for f in flights:
             log.event(
@@ -586,5 +614,18 @@ def _drawing(lane: geo.Lane, ref_lat: float, ref_lon: float) -> RunwayDrawing:
     north, east = geo.north_east_m(lane.threshold_lat_deg, lane.threshold_lon_deg, ref_lat, ref_lon)
     return RunwayDrawing(
         name=lane.name, threshold_east_m=east, threshold_north_m=north, heading_deg=lane.heading_deg,
-        length_m=lane.length_m, width_m=lane.width_m,
+        length_m=lane.length_m, width_m=lane.width_m, **_DRAWN_GUIDES,
     )  # fmt: skip
+
+
+#: What the 3D panel draws beside each runway: the autoland's glide path and the touchdown box
+#: of the landing criteria (coordland.metrics.TouchdownCriteria defaults).
+_DRAWN_GUIDES: dict[str, Any] = {
+    "glide_slope_deg": GLIDE_SLOPE_DEG,
+    "threshold_crossing_height_m": THRESHOLD_CROSSING_HEIGHT_M,
+    "touchdown_zone_m": (
+        TouchdownCriteria().x_min_m,
+        TouchdownCriteria().x_max_m,
+        TouchdownCriteria().y_max_abs_m,
+    ),
+}

@@ -16,17 +16,26 @@ from coordland.reproduce.budget import BUDGETS, budget
 
 
 def add_reproduce_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--out", required=True, type=Path, metavar="DIR", help="output directory")
+    parser.add_argument(
+        "--out", default=Path("runs/reproduce"), type=Path, metavar="DIR",
+        help="directory the command writes into, created if missing; nothing in it is "
+        "overwritten (default: runs/reproduce)",
+    )  # fmt: skip
     parser.add_argument("--budget", default="default", choices=tuple(BUDGETS), metavar="NAME",
                         help="smoke (about 10 min here), default (under an hour on 2 cores) or "
                         "paper (Table 3: 70 x 1000; for a Dask cluster); default: default")  # fmt: skip
     parser.add_argument(
-        "--workers", type=positive_int, default=1, help="local processes at once (1)"
+        "--workers", type=positive_int, default=1, help="local processes at once (default: 1)"
     )
     parser.add_argument(
-        "--scheduler", default=None, metavar="tcp://HOST:PORT", help="run on a Dask cluster"
+        "--scheduler", default=None, metavar="tcp://HOST:PORT",
+        help="run on this Dask cluster (default: local processes)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--resume",
+        action="store_true",
+        help="continue the reproduction in DIR (default: a new one)",
     )
-    parser.add_argument("--resume", action="store_true", help="continue the reproduction in DIR")
     # --no-progress / --quiet: coordland.cli.add_progress_flag
 
 
