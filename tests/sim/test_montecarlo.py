@@ -123,7 +123,10 @@ def test_sigkill_of_the_parent_and_immediate_resume_are_exact(tmp_path: Path) ->
 def test_runs_that_cannot_be_flown_give_exit_1_and_are_listed(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    campaign = _campaign(tmp_path, runs=1, timeout=0.5)  # no run can finish in half a second
+    # A 12 s flight with a 0.5 s timeout was meant to be unflyable, but on a quiet machine the
+    # preloaded workers flew it inside 0.5 s and the batch exited 0 (seen in CI on a clean
+    # clone). A whole 300 s mission cannot be flown in half a second on any machine here.
+    campaign = _campaign(tmp_path, runs=1, duration=300.0, timeout=0.5)
     assert (
         main(["mc", "--campaign", str(campaign), "--out", str(tmp_path / "mc"), "--no-progress"])
         == 1
