@@ -363,7 +363,12 @@ def _subprocess_main() -> None:
     die_with_parent(int(sys.argv[2]) if len(sys.argv) > 2 else None)
     sys.path[:] = pickle.load(sys.stdin.buffer)  # the worker's, so fn's module imports here too
     fn, job = pickle.load(sys.stdin.buffer)
-    message = _call(fn, job)
+    _write_result(_call(fn, job), result_path)
+    os._exit(0)
+
+
+def _write_result(message: tuple[bool, Any, str], result_path: str) -> None:
+    """A child's (ok, result, error) into ``result_path`` (temp then rename), streams flushed."""
     try:
         data = pickle.dumps(message)
     except Exception as exc:  # noqa: BLE001
@@ -377,7 +382,6 @@ def _subprocess_main() -> None:
     with contextlib.suppress(Exception):
         sys.stdout.flush()
         sys.stderr.flush()
-    os._exit(0)
 
 
 def isolated_call(

@@ -117,7 +117,7 @@ def _child(payload: bytes, result_path: str, output_path: str) -> None:
         os.dup2(fd, 1)
         os.dup2(fd, 2)
         os.close(fd)
-        from coordland.batch import _call, _describe_exception
+        from coordland.batch import _call, _write_result
 
         try:
             fn, job = pickle.loads(payload)
@@ -125,19 +125,7 @@ def _child(payload: bytes, result_path: str, output_path: str) -> None:
             message: tuple[bool, Any, str] = (False, None, f"could not load the job: {exc!r}")
         else:
             message = _call(fn, job)
-        try:
-            data = pickle.dumps(message)
-        except Exception as exc:  # noqa: BLE001
-            data = pickle.dumps(
-                (False, None, f"result could not be sent back: {_describe_exception(exc)}")
-            )
-        tmp = result_path + ".tmp"
-        with open(tmp, "wb") as f:
-            f.write(data)
-        os.replace(tmp, result_path)
-        with contextlib.suppress(Exception):
-            sys.stdout.flush()
-            sys.stderr.flush()
+        _write_result(message, result_path)
     finally:
         os._exit(0)
 
