@@ -378,6 +378,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="continue the campaign in DIR after a kill, done runs kept (default: "
                     "a new campaign)")  # fmt: skip
     add_progress_flag(mc)
+    from coordland.montecarlo.watch import add_watch_arguments
+
+    add_watch_arguments(mc)
     mc.set_defaults(func=cmd_mc)
 
     from coordland.tuning.command import add_tune_arguments, tune_from_args

@@ -178,6 +178,15 @@ def tune_from_args(args: argparse.Namespace) -> int:
     if args.live_eval < 0:
         raise InputError(f"--live-eval: must be >= 0, got {args.live_eval}")
     options = live_from_args(args)
+    if options is not None:  # the child serves it: check the address here, port 0 made concrete
+        from coordland.live.options import checked_in_parent
+
+        if args.scheduler is not None:
+            raise InputError(
+                "--live with --scheduler: the watched evaluation would fly, and listen, on a "
+                "Dask worker; watch a local tuning run"
+            )
+        options = checked_in_parent(options)
     live = None if options is None else (options, args.live_eval)
     if options is not None:  # the child that flies it serves it; say where, here
         sys.stderr.write(

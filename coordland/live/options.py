@@ -43,3 +43,29 @@ class LiveOptions:
     def url(self) -> str:
         host = f"[{self.host}]" if ":" in self.host else self.host
         return f"ws://{host}:{self.port}"
+
+
+def checked_in_parent(options: LiveOptions) -> LiveOptions:
+    """``options`` with a concrete port, once this process could listen there.
+
+    For ``mc --live`` and ``tune --live``: the watched run is flown (and served) by a batch
+    child whose output goes to a file, so this process checks the address first (a port in use
+    is one line, exit 2, before anything is written) and can tell the user the real URL. Port 0
+    becomes the free port the system picked. The port is released again at once; another
+    program may take it in between (the child then fails that one run, and says why).
+    """
+    import socket
+    from dataclasses import replace
+
+    family = socket.AF_INET6 if ":" in options.host else socket.AF_INET
+    try:
+        with socket.socket(family, socket.SOCK_STREAM) as s:
+            s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+            s.bind((options.host, options.port))
+            port = int(s.getsockname()[1])
+    except OSError as exc:
+        raise InputError(
+            f"--live-host {options.host} --live-port {options.port}: cannot listen there: "
+            f"{exc.strerror or exc}"
+        ) from None
+    return replace(options, port=port)

@@ -23,6 +23,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import sys
 import time
 import uuid
 from collections.abc import Iterator
@@ -42,6 +43,7 @@ from coordland.montecarlo.table import (
     write_rows,
     write_table,
 )
+from coordland.montecarlo.watch import LiveWatch
 from coordland.progress import Progress
 
 CAMPAIGN_FILE = "campaign.json"
@@ -189,8 +191,9 @@ def rows_name(run: int) -> str:
 class _Campaign:
     """The resumable part of ``run_campaign`` (one instance per call)."""
 
-    def __init__(self, prep: _Prepared, out_dir: Path):
+    def __init__(self, prep: _Prepared, out_dir: Path, watch: LiveWatch | None = None):
         self.prep = prep
+        self.watch = watch
         self.spec = prep.spec
         self.out_dir = out_dir
         self.runs_dir = out_dir / RUNS_DIR
@@ -209,6 +212,9 @@ class _Campaign:
                 folder = self.folder(c)
                 if (folder / rows_name(run)).exists():
                     self.resumed += 1
+                    if self.watch is not None and self.watch.wants(run, c) is not None:
+                        sys.stderr.write(f"live view: run {run} ({c}) was flown before this "
+                                         "--resume; nothing is served\n")  # fmt: skip
                     continue
                 (folder / log_name(run)).unlink(missing_ok=True)  # flown, but its rows were lost
                 draw = draw or draw_run(self.spec, run, self.prep.vehicles)
@@ -218,7 +224,8 @@ class _Campaign:
         tmp = self.folder(controller) / f".mc_{draw.run:04d}.{self.token}.mcap"
         return FlyJob(controller, draw, str(self.prep.scenario_path), str(tmp),
                       self.spec.params.get(controller), self.spec.weights.get(controller),
-                      self.spec.duration_s)  # fmt: skip
+                      self.spec.duration_s,
+                      self.watch.wants(draw.run, controller) if self.watch else None)  # fmt: skip
 
     def base_rows(self, job: FlyJob) -> dict[str, Any]:
         d = job.draw
@@ -274,8 +281,12 @@ def run_campaign(
     resume: bool = False,
     progress: bool = True,
     chunk: int | None = None,
+    watch: LiveWatch | None = None,
 ) -> CampaignResult:
     """Fly ``spec`` into ``out_dir`` (see the module docstring) and return what it produced.
+
+    ``watch`` (``mc --live``) names the one run whose child serves it live
+    (:mod:`coordland.montecarlo.watch`); its log is the same as unwatched.
 
     Raises
     ------
@@ -289,7 +300,7 @@ def run_campaign(
     out_dir = Path(out_dir).absolute()
     prep = prepare(spec)
     _check_out_dir(out_dir, resume, prep.identity)
-    camp = _Campaign(prep, out_dir)
+    camp = _Campaign(prep, out_dir, watch)
     total = spec.runs * len(spec.controllers)
     size = chunk or max(32, 8 * workers)
     with BatchRunner(workers, scheduler, spec.timeout_s, PRELOAD) as runner:  # contacts Dask

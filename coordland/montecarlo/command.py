@@ -8,6 +8,20 @@ from pathlib import Path
 
 from coordland.errors import InputError
 from coordland.montecarlo.spec import CampaignSpec, Distribution, load_campaign
+from coordland.montecarlo.watch import watch_from_args
+
+
+def _duration_s(spec: CampaignSpec) -> float:
+    """Simulated seconds of each run: the campaign's duration_s, else the scenario's."""
+    if spec.duration_s is not None:
+        return float(spec.duration_s)
+    from coordland.paths import jsbsim_root
+    from coordland.scenario import load_scenario, resolve_scenario_path
+
+    root = jsbsim_root()
+    return load_scenario(
+        resolve_scenario_path(spec.scenario, root / "scripts"), root / "scripts"
+    ).duration_s
 
 
 def spec_from_flags(args: argparse.Namespace) -> CampaignSpec:
@@ -57,8 +71,9 @@ def mc_main(args: argparse.Namespace) -> int:
         spec = load_campaign(Path(args.campaign))
     else:
         spec = spec_from_flags(args)
+    watch = watch_from_args(args, spec, _duration_s(spec)) if args.live else None
     result = run_campaign(spec, Path(args.out), workers=args.workers, scheduler=args.scheduler,
-                          resume=args.resume, progress=not args.no_progress)  # fmt: skip
+                          resume=args.resume, progress=not args.no_progress, watch=watch)  # fmt: skip
     print(format_summary(result.summary))
     print(f"wrote {result.csv_path}, {result.parquet_path.name}, {result.summary_path.name} and "
           f"{', '.join(p.name for p in result.figures)} ({result.flown} runs flown, {result.resumed} resumed, "

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from coordland.live.options import LiveOptions
 from coordland.montecarlo.draws import RunDraw
 from coordland.scenario import Scenario
 
@@ -43,6 +44,8 @@ class FlyJob:
     params: str | None = None
     weights: str | None = None
     duration_s: float | None = None
+    #: serve this run live (``mc --live``: the one watched run); never part of the log
+    live: LiveOptions | None = None
 
 
 def run_parameters(job: FlyJob) -> str:
@@ -93,6 +96,7 @@ def _fly(job: FlyJob) -> list[dict[str, object]]:
     out = Path(job.out_path)
     run_scenario(scenario, make, job.controller, RunOptions(
         out, seed=job.draw.seed, parameters=run_parameters(job), duration_s=job.duration_s, hooks=hooks,
+        live=job.live,
     ))  # fmt: skip
     run = read_run(out)
     m = compute_metrics(run)

@@ -186,3 +186,133 @@ def test_tune_chooses_one_evaluation_to_serve() -> None:
     dispatcher.live, dispatcher.flown = (live, 2), 0
     served = [dispatcher._live_for_next() for _ in range(5)]
     assert served == [None, None, live, None, None]
+
+
+# --- mc and tune: one chosen run, served by the batch child that flies it -------------------
+# The story: `mc --live` was lost when `mc` became the campaign runner (every run flies in its
+# own child process, whose output goes to a file), so a campaign could not be watched at all.
+
+CAMPAIGN = """[campaign]
+scenario = "three_ship"
+controllers = ["baseline"]
+runs = 2
+seed = 5
+duration_s = 12.0
+
+[dispersions]
+wind_kts = { uniform = [0.0, 15.0] }
+wind_from_deg = { uniform = [0.0, 360.0] }
+"""
+
+
+def _log_states(path: Path, topic: str = "/a1/state") -> list[tuple[int, dict[str, object]]]:
+    with path.open("rb") as f:
+        return [
+            (m.log_time, json.loads(m.data))
+            for _, c, m in make_reader(f).iter_messages(topics=[topic])
+        ]
+
+
+def _watch_in_thread(
+    port: int, subprotocols: tuple[str, ...], wanted: int
+) -> tuple[threading.Thread, list[dict[str, object]]]:
+    seen: list[dict[str, object]] = []
+
+    def watch() -> None:
+        async def all_of_them() -> list[dict[str, object]]:
+            return list(
+                await asyncio.gather(*(_watch_a1_state(port, p, wanted) for p in subprotocols))
+            )
+
+        seen.extend(asyncio.run(asyncio.wait_for(all_of_them(), timeout=300)))
+
+    thread = threading.Thread(target=watch)
+    thread.start()
+    return thread, seen
+
+
+def test_mc_serves_the_chosen_run_and_its_log_is_unchanged(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from coordland.cli import main
+
+    campaign = tmp_path / "c.toml"
+    campaign.write_text(CAMPAIGN)
+    port = _free_port()
+    thread, seen = _watch_in_thread(port, ("foxglove.sdk.v1", "foxglove.websocket.v1"), 20)
+    watched = tmp_path / "watched"
+    code = main([
+        "mc", "--campaign", str(campaign), "--out", str(watched), "--quiet", "--live",
+        "--live-run", "1", "--live-port", str(port), "--realtime-factor", str(FACTOR),
+    ])  # fmt: skip
+    thread.join(timeout=300)
+    assert code == 0
+    assert f"live view: run 1 (baseline) at ws://127.0.0.1:{port}" in capsys.readouterr().err
+    assert [s["subprotocol"] for s in seen] == ["foxglove.sdk.v1", "foxglove.websocket.v1"]
+    run1 = _log_states(watched / "runs" / "baseline" / "mc_0001.mcap")
+    run0 = _log_states(watched / "runs" / "baseline" / "mc_0000.mcap")
+    for client in seen:
+        # 20 consecutive messages of run 1 exactly as logged (from wherever the client joined),
+        # not run 0's (other draws)
+        states = client["states"]
+        assert states[0] in run1 and states[0] not in run0  # type: ignore[index]
+        start = run1.index(states[0])  # type: ignore[index]
+        assert states == run1[start : start + 20]
+    unwatched = tmp_path / "unwatched"
+    assert main(["mc", "--campaign", str(campaign), "--out", str(unwatched), "--quiet"]) == 0
+    for run in ("mc_0000.mcap", "mc_0001.mcap"):
+        a = (watched / "runs" / "baseline" / run).read_bytes()
+        assert a == (unwatched / "runs" / "baseline" / run).read_bytes(), run
+
+
+def test_mc_live_options_are_checked_before_anything_is_written(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from coordland.cli import main
+
+    campaign = tmp_path / "c.toml"
+    campaign.write_text(CAMPAIGN)
+    out = tmp_path / "out"
+    base = ["mc", "--campaign", str(campaign), "--out", str(out), "--quiet", "--live"]
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        port = busy.getsockname()[1]
+        cases = [
+            (["--live-run", "2"], "--live-run 2: the campaign has runs 0..1"),
+            (["--live-controller", "smc"], "--live-controller smc: not a controller"),
+            (["--realtime-factor", "0.01"], "beyond the campaign's timeout_s"),
+            (["--live-port", str(port)], f"--live-port {port}: cannot listen there"),
+        ]
+        for extra, message in cases:
+            assert main(base + extra) == 2
+            err = capsys.readouterr().err
+            assert err.startswith("coordland: error: ") and message in err, err
+            assert err.count("\n") == 1
+    assert not out.exists()
+
+
+def test_tune_serves_the_chosen_evaluation(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from coordland.cli import main
+
+    port = _free_port()
+    thread, seen = _watch_in_thread(port, ("foxglove.websocket.v1",), 10)
+    code = main([
+        "tune", "--controller", "smc", "--pop", "2", "--generations", "1", "--duration",
+        str(DURATION_S), "--out", str(tmp_path / "tune"), "--quiet", "--live", "--live-eval", "1",
+        "--live-port", str(port), "--realtime-factor", str(FACTOR),
+    ])  # fmt: skip
+    thread.join(timeout=300)
+    assert code == 0
+    assert f"live view: evaluation 1 at ws://127.0.0.1:{port}" in capsys.readouterr().err
+    (client,) = seen
+    assert client["subprotocol"] == "foxglove.websocket.v1"
+    assert len(client["states"]) == 10  # type: ignore[arg-type]
+    logs = {p.name for p in (tmp_path / "tune" / "logs").glob("*.mcap")}
+    if "g0001_i0001.mcap" in logs:  # kept when on the front: the messages are its own
+        logged = _log_states(tmp_path / "tune" / "logs" / "g0001_i0001.mcap")
+        states = client["states"]
+        start = logged.index(states[0])  # type: ignore[index]
+        assert states == logged[start : start + 10]
