@@ -455,6 +455,7 @@ def cmd_train(args: argparse.Namespace) -> int:
             tuple(args.holdout),
             tuple(args.test),
             args.teacher_params,
+            progress=not args.no_progress,
         )  # fmt: skip
     )
     print(f"trained {weights}: {len(result.history)} epochs, stop: {result.stop_reason}")

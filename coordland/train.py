@@ -14,9 +14,11 @@ out-of-distribution figure. All of it goes into the weights file's training reco
 
 from __future__ import annotations
 
+import contextlib
 import json
 import shlex
 import sys
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -24,9 +26,10 @@ import numpy as np
 
 from coordland.atomic import atomic_paths
 from coordland.controllers.rmnc.network import RoughNet, RoughNetConfig, save_weights
-from coordland.controllers.rmnc.train import TrainResult, plot_training, train_lm
+from coordland.controllers.rmnc.train import EpochRecord, TrainResult, plot_training, train_lm
 from coordland.errors import InputError
 from coordland.log.reader import read_run, read_topic
+from coordland.progress import Progress
 
 INPUTS = ("e_alpha_deg", "e_gamma_deg", "e_hdot_fps")
 OUTPUTS = ("u_tvc_deg", "u_elevator_deg")
@@ -44,6 +47,7 @@ class TrainOptions:
     holdout_vehicles: tuple[str, ...] = ()  # whole flights held out (default: a random split)
     tests: tuple[Path, ...] = ()  # logs never trained on: the out-of-distribution error
     teacher_params: Path | None = None  # the teacher's fuzzy file (default: the shipped one)
+    progress: bool = False  # the epoch progress display on stderr (coordland.progress)
 
 
 @dataclass(frozen=True, slots=True)
@@ -134,6 +138,37 @@ def teacher_box(params: Path | None) -> tuple[np.ndarray, str]:
     return box, spec_sha256(spec)
 
 
+class _EpochDisplay:
+    """The ``on_epoch`` of :func:`train_lm` feeding a :class:`coordland.progress.Progress`."""
+
+    def __init__(self, bar: Progress) -> None:
+        self.bar = bar
+
+    def __call__(self, record: EpochRecord) -> None:
+        step = "accepted" if record.accepted else f"rejected x{record.n_rejected}"
+        self.bar.update(
+            completed=record.epoch,
+            status=f"train mse {record.train_mse:.3g} · held-out mse {record.holdout_mse:.3g} "
+            f"· mu {record.mu:.1e} · {step}",
+        )
+
+    def finish(self, result: TrainResult) -> None:
+        """End at 100 % with the outcome: an early stop is the end of the work, said so."""
+        n = len(result.history)
+        self.bar.set_total(n)
+        self.bar.update(
+            completed=n,
+            status=f"stop: {result.stop_reason} after {n} epochs, best epoch {result.best_epoch}",
+        )
+
+
+@contextlib.contextmanager
+def epoch_progress(epochs: int, description: str, enabled: bool) -> Iterator[_EpochDisplay]:
+    """A progress display of LM epochs (a bar on a terminal, a line every ~10 s otherwise)."""
+    with Progress(total=epochs, description=description, unit="epoch", enabled=enabled) as bar:
+        yield _EpochDisplay(bar)
+
+
 def train(options: TrainOptions) -> TrainResult:
     out = options.out
     png = out.with_suffix(".png")
@@ -174,12 +209,14 @@ def train(options: TrainOptions) -> TrainResult:
         "teacher_spec_sha256": teacher_sha,
         "holdout_flights": [f"{f.path.name}:{f.vehicle}" for f, h in zip(flights, held, strict=True) if h],
     }  # fmt: skip
-    result = train_lm(
-        x, y, config, epochs=options.epochs, seed=options.seed,
-        data_sources=options.runs + options.tests, command=command,
-        holdout_mask=mask if mask.any() else None, input_scale=np.abs(box).max(axis=1),
-        extra_metadata=extra,
-    )  # fmt: skip
+    with epoch_progress(options.epochs, f"train rmnc ({len(x)} samples)", options.progress) as show:
+        result = train_lm(
+            x, y, config, epochs=options.epochs, seed=options.seed,
+            data_sources=options.runs + options.tests, command=command,
+            holdout_mask=mask if mask.any() else None, input_scale=np.abs(box).max(axis=1),
+            extra_metadata=extra, on_epoch=show,
+        )  # fmt: skip
+        show.finish(result)
     rng_out = np.ptp(y, axis=0)
     evaluation: dict[str, object] = {
         "train": _errors(result.net, [f for f, h in zip(flights, held, strict=True) if not h], box, rng_out)

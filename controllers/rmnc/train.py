@@ -26,7 +26,7 @@ import hashlib
 import math
 import platform
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -206,6 +206,7 @@ def train_lm(
     command: str | None = None,
     holdout_mask: NDArray[np.bool_] | None = None,
     extra_metadata: dict[str, object] | None = None,
+    on_epoch: Callable[[EpochRecord], None] | None = None,
 ) -> TrainResult:
     """Fit a rough network to teacher data (x -> y) with Levenberg-Marquardt (Eq. 10).
 
@@ -244,6 +245,8 @@ def train_lm(
         error optimistic.
     extra_metadata
         Merged into the weights file's training record.
+    on_epoch
+        Called with each epoch's record as it ends (a progress display); not part of the result.
     """
     x = np.asarray(x, dtype=np.float64)
     y = np.asarray(y, dtype=np.float64)
@@ -284,7 +287,7 @@ def train_lm(
         theta, history, stop, best_epoch, mu = _lm_loop(
             x / in_s, y / out_s, train_idx, hold_idx, config, theta_np, rng,
             epochs=epochs, mu=mu0, mu_inc=mu_inc, mu_dec=mu_dec, mu_max=mu_max, eta=eta,
-            patience=patience, jac_max=jacobian_max_samples,
+            patience=patience, jac_max=jacobian_max_samples, on_epoch=on_epoch,
         )  # fmt: skip
     finally:
         torch.set_num_threads(threads)
@@ -360,6 +363,7 @@ def _lm_loop(
     eta: float,
     patience: int,
     jac_max: int,
+    on_epoch: Callable[[EpochRecord], None] | None = None,
 ) -> tuple[FloatArray, list[EpochRecord], str, int, float]:
     dt = torch.float64
     x_tr = torch.as_tensor(xn[train_idx], dtype=dt)
@@ -410,6 +414,8 @@ def _lm_loop(
             mu *= mu_inc
         ho = mse(theta, x_ho, y_ho)
         history.append(EpochRecord(epoch, loss, ho, mu, rejected, accepted, int(xj.shape[0])))
+        if on_epoch is not None:
+            on_epoch(history[-1])
         if not accepted:
             # Full Jacobian: no descent step even at mu_max, a (local) minimum. Subset Jacobian:
             # the subset's direction may not lower the full-set loss; retry with a new subset

@@ -205,7 +205,8 @@ class Pipeline:
             raise InputError(f"train: only {len(logs)} teacher flight(s) completed; need 2")
         hold = max(1, min(b.teacher_holdout, len(logs) - 1))
         summary = train_rmnc(logs[:-hold], logs[-hold:], fuzzy_params, self.out / "rmnc.json",
-                             self.out / "rmnc_training.npz", hidden=b.train_hidden, epochs=b.train_epochs)  # fmt: skip
+                             self.out / "rmnc_training.npz", hidden=b.train_hidden, epochs=b.train_epochs,
+                             progress=not self.s.quiet)  # fmt: skip
         summary["teacher_landed_share"] = float(rows["landed"].astype(bool).mean())
         return summary
 

@@ -29,6 +29,7 @@ def train_rmnc(
     hidden: int,
     epochs: int,
     seed: int = 2,
+    progress: bool = False,
 ) -> dict[str, object]:
     """Train, save the weights and an ``.npz`` record (history, held-out fit); return a summary."""
     from coordland.controllers.fuzzy.spec import INPUT_NAMES, FuzzySpec
@@ -38,12 +39,16 @@ def train_rmnc(
     spec = FuzzySpec.load(teacher_params)
     input_scale = np.array([max(abs(v) for v in spec.input(n).universe) for n in INPUT_NAMES])
     x, y = samples(train_logs)
+    from coordland.train import epoch_progress
+
     command = "coordland reproduce " + " ".join(shlex.quote(a) for a in sys.argv[2:])
-    result = train_lm(
-        x, y, RoughNetConfig(n_hidden=hidden), epochs=epochs, seed=seed,
-        input_scale=input_scale, output_scale=np.array([20.0, 20.0]),
-        data_sources=tuple(train_logs), command=command,
-    )  # fmt: skip
+    with epoch_progress(epochs, f"train rmnc ({len(x)} samples)", progress) as show:
+        result = train_lm(
+            x, y, RoughNetConfig(n_hidden=hidden), epochs=epochs, seed=seed,
+            input_scale=input_scale, output_scale=np.array([20.0, 20.0]),
+            data_sources=tuple(train_logs), command=command, on_epoch=show,
+        )  # fmt: skip
+        show.finish(result)
     tmp = weights_out.with_name(weights_out.stem + ".partial.json")
     save_weights(result.net, tmp)
     tmp.replace(weights_out)

@@ -8,6 +8,12 @@ while the summary said 3/3.
 
 from __future__ import annotations
 
+import os
+import pty
+import re
+import select
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -45,3 +51,67 @@ def test_every_subcommand_has_no_progress_and_quiet(command: str) -> None:
     sub = next(a for a in parser._actions if a.dest == "command").choices[command]  # type: ignore[attr-defined]
     flags = {s for a in sub._actions for s in a.option_strings}
     assert {"--no-progress", "--quiet"} <= flags
+
+
+# --- train: the same display, by epochs ------------------------------------------------------
+# The story: `coordland train` printed nothing until its last epoch (minutes of LM on a real
+# training set), on a terminal or not; it must show the epochs like every other command and
+# end at 100 % with why it stopped (an early stop is the end of the work, not 20 % done).
+
+
+@pytest.fixture(scope="module")
+def fuzzy_log(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("teacher")
+    code = main(["run", "--controller", "fuzzy", "--out", str(out), "--name", "t",
+                 "--duration", "6", "--quiet"])  # fmt: skip
+    assert code == 0
+    return out / "t.mcap"
+
+
+def test_train_plain_lines_end_at_100_percent_with_the_stop(
+    fuzzy_log: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    code = main(["train", "--from", str(fuzzy_log), "--out", str(tmp_path), "--epochs", "4",
+                 "--hidden", "2"])  # fmt: skip
+    captured = capsys.readouterr()
+    assert code == 0
+    lines = [ln for ln in captured.err.splitlines() if ln.startswith("train rmnc")]
+    assert lines, captured.err
+    n = int(re.search(r"after (\d+) epochs", lines[-1]).group(1))  # type: ignore[union-attr]
+    assert f"100 % ({n}/{n} epoch)" in lines[-1] and "stop: " in lines[-1], lines[-1]
+    assert "train rmnc" not in captured.out
+    assert main(["train", "--from", str(fuzzy_log), "--out", str(tmp_path), "--name", "q",
+                 "--epochs", "2", "--hidden", "2", "--quiet"]) == 0  # fmt: skip
+    assert "train rmnc" not in capsys.readouterr().err
+
+
+def test_train_draws_a_bar_on_a_terminal(fuzzy_log: Path, tmp_path: Path) -> None:
+    """`train` with stderr on a pseudo-terminal: the live bar, ending at 100 % with the stop."""
+    master, slave = pty.openpty()
+    env = dict(os.environ, COLUMNS="160", TERM="xterm-256color")
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "coordland.cli", "train", "--from", str(fuzzy_log), "--out",
+         str(tmp_path), "--epochs", "4", "--hidden", "2"],
+        stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=slave, env=env,
+        close_fds=True,
+    )  # fmt: skip
+    os.close(slave)
+    chunks = []
+    while True:
+        ready, _, _ = select.select([master], [], [], 120)
+        if not ready:
+            break
+        try:
+            data = os.read(master, 4096)
+        except OSError:  # EIO: the child closed the pty
+            break
+        if not data:
+            break
+        chunks.append(data)
+    os.close(master)
+    assert proc.wait(timeout=120) == 0
+    text = b"".join(chunks).decode("utf-8", "replace")
+    assert "\x1b[" in text  # drawn live, not plain lines
+    plain = re.sub(r"\x1b\[[0-9;?]*[A-Za-z]", "", text)
+    final = [f for f in re.split(r"[\r\n]", plain) if "train rmnc" in f][-1]
+    assert "100%" in final and "stop: " in final, final
