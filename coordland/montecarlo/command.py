@@ -79,7 +79,8 @@ def mc_main(args: argparse.Namespace) -> int:
           f"{', '.join(p.name for p in result.figures)} ({result.flown} runs flown, {result.resumed} resumed, "
           f"{result.wall_s:.1f} s)")  # fmt: skip
     if result.failed:
-        print(f"mc: {len(result.failed)} run(s) could not be flown:", file=sys.stderr)
+        print(f"coordland: error: mc: {len(result.failed)} run(s) could not be flown:",
+              file=sys.stderr)  # fmt: skip
         for c, run, err in result.failed:
             print(f"  {c} run {run}: {err}", file=sys.stderr)
     return result.exit_status

@@ -50,6 +50,18 @@ def test_run_json_with_plot_is_one_document(
     assert f"wrote {tmp_path / 'three_ship_baseline_s2.png'}" in err
 
 
+def test_run_json_stays_one_document_with_progress_and_the_live_view(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    """Progress lines and the live view's "connect here" line go to stderr, never stdout."""
+    code = main(["run", "--out", str(tmp_path), "--duration", "3", "--json", "--live",
+                 "--live-port", "0", "--realtime-factor", "50"])  # fmt: skip
+    out, err = capsys.readouterr()
+    assert code == 0
+    _one_json_document(out)
+    assert "live view: ws://127.0.0.1:" in err and "100 % (3/3 s)" in err
+
+
 def test_metrics_json_with_out_is_one_document(
     capsys: pytest.CaptureFixture[str], thin_log: Path, tmp_path: Path
 ) -> None:

@@ -133,6 +133,8 @@ def test_runs_that_cannot_be_flown_give_exit_1_and_are_listed(
     )
     err = capsys.readouterr().err
     assert "2 run(s) could not be flown" in err and "smc run 0: timed out" in err
+    # the same prefix as every other error line (it once began "mc: ")
+    assert err.startswith("coordland: error: mc: 2 run(s)"), err
     table = pd.read_csv(tmp_path / "mc" / "mc_runs.csv")
     assert len(table) == 6 and not table["process_ok"].any()
 

@@ -41,6 +41,26 @@ def test_every_option_has_help_with_its_default(command: str) -> None:
 
 
 @pytest.mark.parametrize("command", SUBCOMMANDS)
+def test_a_help_that_names_a_value_names_the_real_default(command: str) -> None:
+    """Where an option has a value by default (not None, off or empty), its help says that very
+    value ("default: 8765"), so the help cannot drift from the code."""
+    for action in _subcommands()[command]._actions:
+        default = action.default
+        if isinstance(action, argparse._HelpAction) or default in (None, False, ()):
+            continue
+        shown = {str(default)}
+        if isinstance(default, float):
+            shown.add(f"{default:g}")
+        if isinstance(default, list | tuple):
+            shown |= {",".join(map(str, default)), " ".join(map(str, default))}
+        text = action.help or ""
+        name = "/".join(action.option_strings) or action.dest
+        assert any(f"default: {v}" in text or f"default {v}" in text for v in shown), (
+            f"{command} {name}: default {default!r} not in its help {text!r}"
+        )
+
+
+@pytest.mark.parametrize("command", SUBCOMMANDS)
 def test_out_is_a_directory_with_a_default_rule(command: str) -> None:
     sub = _subcommands()[command]
     (out,) = [a for a in sub._actions if "--out" in a.option_strings]
