@@ -33,9 +33,9 @@ from pathlib import Path
 import numpy as np
 import torch
 from numpy.typing import NDArray
-from torch.func import jacfwd
 
 from coordland import __version__ as coordland_version
+from coordland.controllers.rmnc.forward_ad import jacfwd
 from coordland.controllers.rmnc.network import (
     FloatArray,
     RoughNet,

@@ -9,8 +9,8 @@ import math
 import numpy as np
 import pytest
 import torch
-from torch.func import jacfwd
 
+from coordland.controllers.rmnc.forward_ad import jacfwd
 from coordland.controllers.rmnc.mimetic import MimeticLearner, forward_jacobian
 from coordland.controllers.rmnc.network import RoughNetConfig
 from coordland.controllers.rmnc.train import torch_forward, torch_unflatten, train_lm
