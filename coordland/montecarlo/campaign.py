@@ -318,7 +318,9 @@ def run_campaign(
                     stale.unlink()
             pending = camp.pending()
             t_fly = time.perf_counter()
-            with Progress(total=total, description="mc", unit="run", enabled=progress) as bar:
+            what = f"mc {','.join(spec.controllers)}"
+            landed = [0, 0]  # vehicles landed, vehicles flown (this call)
+            with Progress(total=total, description=what, unit="run", enabled=progress) as bar:
                 done_before = None
                 while True:
                     batch = [camp.job(d, c) for d, c in _take(pending, size)]
@@ -332,9 +334,11 @@ def run_campaign(
                     def on_outcome(o: Outcome[Any], batch: list[FlyJob] = batch) -> None:
                         camp.record(batch[o.index], o)
                         rate = camp.flown / max(time.perf_counter() - t_fly, 1e-9)
-                        bar.update(
-                            advance=1, status=f"{len(camp.failed)} failed · {rate:.3f} run/s"
-                        )
+                        rows = o.result if o.ok and o.result is not None else []
+                        landed[0] += sum(bool(r.get("landed")) for r in rows)
+                        landed[1] += len(rows) if rows else len(camp.prep.vehicles)
+                        bar.update(advance=1, status=f"landed {landed[0]}/{landed[1]} vehicles · "
+                                   f"{len(camp.failed)} failed · {rate:.3f} run/s")  # fmt: skip
 
                     try:
                         runner.run(fly_one, batch, on_outcome)

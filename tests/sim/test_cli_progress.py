@@ -115,3 +115,19 @@ def test_train_draws_a_bar_on_a_terminal(fuzzy_log: Path, tmp_path: Path) -> Non
     plain = re.sub(r"\x1b\[[0-9;?]*[A-Za-z]", "", text)
     final = [f for f in re.split(r"[\r\n]", plain) if "train rmnc" in f][-1]
     assert "100%" in final and "stop: " in final, final
+
+
+def test_mc_progress_names_the_controllers_and_the_vehicles_landed(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The campaign bar said only "mc" and how many runs failed: now which controllers fly and
+    how many vehicles landed so far, ending at 100 %."""
+    campaign = tmp_path / "c.toml"
+    campaign.write_text(
+        '[campaign]\nscenario = "three_ship"\ncontrollers = ["baseline"]\nruns = 1\nseed = 5\n'
+        "duration_s = 8.0\n"
+    )
+    assert main(["mc", "--campaign", str(campaign), "--out", str(tmp_path / "mc")]) == 0
+    last = [ln for ln in capsys.readouterr().err.splitlines() if ln.startswith("mc ")][-1]
+    assert last.startswith("mc baseline  100 % (1/1 run)"), last
+    assert "landed 0/3 vehicles · 0 failed" in last, last  # 8 s: still on the approach
