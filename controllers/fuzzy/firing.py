@@ -99,7 +99,7 @@ def main(argv: list[str] | None = None) -> int:
         spec = FuzzySpec.load(args.params)
         x = np.concatenate([airborne_inputs(p) for p in args.logs])
     except InputError as exc:
-        sys.stderr.write(f"error: {exc}\n")
+        sys.stderr.write(f"coordland: error: {exc}\n")
         return 2
     print(f"{len(x)} airborne controller steps in {len(args.logs)} log(s)")
     print(format_stats(rule_stats(spec, x)))

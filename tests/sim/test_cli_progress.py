@@ -85,15 +85,13 @@ def test_train_plain_lines_end_at_100_percent_with_the_stop(
     assert "train rmnc" not in capsys.readouterr().err
 
 
-def test_train_draws_a_bar_on_a_terminal(fuzzy_log: Path, tmp_path: Path) -> None:
-    """`train` with stderr on a pseudo-terminal: the live bar, ending at 100 % with the stop."""
+def _on_a_pty(args: list[str]) -> str:
+    """Run `coordland ARGS` with stderr on a pseudo-terminal; what it drew, escapes and all."""
     master, slave = pty.openpty()
     env = dict(os.environ, COLUMNS="160", TERM="xterm-256color")
     proc = subprocess.Popen(
-        [sys.executable, "-m", "coordland.cli", "train", "--from", str(fuzzy_log), "--out",
-         str(tmp_path), "--epochs", "4", "--hidden", "2"],
-        stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=slave, env=env,
-        close_fds=True,
+        [sys.executable, "-m", "coordland.cli", *args], stdin=subprocess.DEVNULL,
+        stdout=subprocess.DEVNULL, stderr=slave, env=env, close_fds=True,
     )  # fmt: skip
     os.close(slave)
     chunks = []
@@ -110,11 +108,33 @@ def test_train_draws_a_bar_on_a_terminal(fuzzy_log: Path, tmp_path: Path) -> Non
         chunks.append(data)
     os.close(master)
     assert proc.wait(timeout=120) == 0
-    text = b"".join(chunks).decode("utf-8", "replace")
-    assert "\x1b[" in text  # drawn live, not plain lines
+    return b"".join(chunks).decode("utf-8", "replace")
+
+
+def _frames(text: str, start: str) -> list[str]:
     plain = re.sub(r"\x1b\[[0-9;?]*[A-Za-z]", "", text)
-    final = [f for f in re.split(r"[\r\n]", plain) if "train rmnc" in f][-1]
+    return [f for f in re.split(r"[\r\n]", plain) if start in f]
+
+
+def test_train_draws_a_bar_on_a_terminal(fuzzy_log: Path, tmp_path: Path) -> None:
+    """`train` with stderr on a pseudo-terminal: the live bar, ending at 100 % with the stop."""
+    text = _on_a_pty(["train", "--from", str(fuzzy_log), "--out", str(tmp_path), "--epochs", "4",
+                      "--hidden", "2"])  # fmt: skip
+    assert "\x1b[" in text  # drawn live, not plain lines
+    final = _frames(text, "train rmnc")[-1]
     assert "100%" in final and "stop: " in final, final
+
+
+def test_run_draws_a_bar_on_a_terminal(tmp_path: Path) -> None:
+    """`run` on a terminal: the bar names the controller, counts vehicles landed, shows an ETA,
+    and its last frame is 100 % with the outcome (it once froze at 68 % with "landed 0/3")."""
+    text = _on_a_pty(["run", "--out", str(tmp_path), "--duration", "30"])
+    assert "\x1b[" in text
+    frames = _frames(text, "run baseline")
+    assert any("ETA" in f for f in frames)
+    final = frames[-1]
+    assert "100%" in final and "30/30" in final, final
+    assert "landed 0/3 · end: time limit" in final, final
 
 
 def test_mc_progress_names_the_controllers_and_the_vehicles_landed(
