@@ -169,6 +169,24 @@ def add_tune_arguments(parser: argparse.ArgumentParser) -> None:
     )  # fmt: skip
 
 
+def _check_live_pace(args: argparse.Namespace, options: LiveOptions) -> None:
+    """The watched evaluation, paced, must fit inside --eval-timeout (else it is killed)."""
+    from coordland.paths import jsbsim_root
+    from coordland.scenario import load_scenario, resolve_scenario_path
+
+    duration = args.duration
+    if duration is None:
+        root = jsbsim_root()
+        path = resolve_scenario_path(args.scenario, root / "scripts")
+        duration = load_scenario(path, root / "scripts").duration_s
+    paced_s = duration / options.realtime_factor
+    if paced_s >= args.eval_timeout:
+        raise InputError(
+            f"--realtime-factor {options.realtime_factor:g}: the watched evaluation would take "
+            f"about {paced_s:.0f} s, beyond --eval-timeout {args.eval_timeout:g}"
+        )
+
+
 def tune_from_args(args: argparse.Namespace) -> int:
     """``tune_main`` from the namespace that :func:`add_tune_arguments` defines."""
     from coordland.cli import live_from_args
@@ -186,6 +204,7 @@ def tune_from_args(args: argparse.Namespace) -> int:
                 "--live with --scheduler: the watched evaluation would fly, and listen, on a "
                 "Dask worker; watch a local tuning run"
             )
+        _check_live_pace(args, options)
         options = checked_in_parent(options)
     live = None if options is None else (options, args.live_eval)
     if options is not None:  # the child that flies it serves it; say where, here

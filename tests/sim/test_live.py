@@ -316,3 +316,21 @@ def test_tune_serves_the_chosen_evaluation(
         states = client["states"]
         start = logged.index(states[0])  # type: ignore[index]
         assert states == logged[start : start + 10]
+
+
+def test_tune_live_options_are_checked_before_anything_is_written(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from coordland.cli import main
+
+    out = tmp_path / "tune"
+    base = ["tune", "--controller", "smc", "--out", str(out), "--quiet", "--live"]
+    cases = [
+        (["--realtime-factor", "0.1"], "beyond --eval-timeout 1800"),
+        (["--scheduler", "tcp://127.0.0.1:1"], "--live with --scheduler"),
+    ]
+    for extra, message in cases:
+        assert main(base + extra) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("coordland: error: ") and message in err, err
+    assert not out.exists()
