@@ -209,8 +209,9 @@ def test_train_writes_weights_and_figure_or_neither(
 ) -> None:  # fmt: skip
     for disk in make_disk(tmp_path, monkeypatch, how, 8192 if how == "tmpfs" else 3000):
         out = disk.path / "w.json"
+        # --no-progress: train shows its epochs now (issue 13), as run does; the error is the line
         argv = ["train", "--from", str(fuzzy_log), "--out", str(out), "--hidden", "2",
-                "--epochs", "2"]  # fmt: skip
+                "--epochs", "2", "--no-progress"]  # fmt: skip
         line = one_line(capsys, argv)
         assert "No space left on device" in line, line
         assert list(disk.path.iterdir()) == []
@@ -226,7 +227,7 @@ def test_unwritable_output_folder(
             ["run", "--out", str(disk.path), "--duration", "2", "--no-progress"],
             ["metrics", str(fuzzy_log), "--out", str(disk.path)],
             ["train", "--from", str(fuzzy_log), "--out", str(disk.path / "w.json"),
-             "--hidden", "2", "--epochs", "1"],
+             "--hidden", "2", "--epochs", "1", "--no-progress"],
         ):  # fmt: skip
             line = one_line(capsys, argv)
             assert "writ" in line or "read-only" in line.lower(), line

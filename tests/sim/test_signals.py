@@ -25,11 +25,18 @@ from coordland.log.reader import read_run
 pytestmark = pytest.mark.sim
 
 
+def _default_sigint() -> None:
+    # A test suite started in the background (`make test &`, nohup) inherits SIGINT ignored, and
+    # Python keeps an ignored SIGINT ignored: the child then flew its 300 s to the end and exited
+    # 0 (seen on a clean clone). A user's Ctrl-C reaches a foreground process: give the child that.
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def start_run(out: Path, name: str) -> tuple[subprocess.Popen[str], Path]:
     proc = subprocess.Popen(
         [sys.executable, "-m", "coordland.cli", "run", "--out", str(out), "--name", name,
          "--duration", "300", "--no-progress"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=_default_sigint,
     )  # fmt: skip
     partial = out / f"{name}.mcap.partial"
     deadline = time.monotonic() + 120
