@@ -258,13 +258,26 @@ class BackgroundLogWriter:
         self._reap()
         if pending is not None:
             self._status = "aborted" if reply is not None and reply[0] == "done" else "failed"
-            raise pending
+            raise self._kept(pending)
         if reply is not None and reply[0] == "done":
             self._status = reply[1]
             return Path(reply[2])
         self._status = "failed"
-        _raise(reply, f"run log {self.path}: its writer process died before finishing")
+        try:
+            _raise(reply, f"run log {self.path}: its writer process died before finishing")
+        except (OSError, ValueError, InputError) as exc:
+            raise self._kept(exc) from None
         raise AssertionError("unreachable")
+
+    def _kept(self, exc: Exception) -> Exception:
+        """``exc`` with the note saying where the run so far is kept, as ``__exit__`` adds it
+        when the error is met inside the block: a refused call whose reply arrives only at the
+        close (a race on a fast or loaded machine) ended the run without that note."""
+        if self.partial_path.exists() and not any(
+            n.startswith(lock.KEPT_NOTE) for n in getattr(exc, "__notes__", [])
+        ):
+            exc.add_note(f"{lock.KEPT_NOTE}{self.partial_path}")
+        return exc
 
     def close(self) -> Path:
         """Finish the file, fsync it and rename ``NAME.mcap.partial`` to ``NAME.mcap``."""

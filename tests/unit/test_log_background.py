@@ -156,3 +156,32 @@ def test_a_write_error_in_the_child_is_raised_in_the_run(tmp_path: Path, monkeyp
     run = read_run(tmp_path / "run.mcap.partial", allow_partial=True)
     assert not run.complete and not (tmp_path / "run.mcap").exists()
     assert 0 < len(run.state["a1"]) < 2000
+
+
+def test_a_write_error_met_only_at_the_close_still_says_where_the_run_is_kept(
+    tmp_path: Path, monkeypatch
+) -> None:
+    """The race behind a flaky test: when the refused call is in the last batch, the child's
+    reply arrives only at the close, after the block ended normally, so ``__exit__`` never saw
+    the error and the OSError left without "the run so far is kept in ..." (seen on a clean
+    clone under load). The run ends right after the failing flush point here, whichever way the
+    race goes."""
+    from mcap.writer import Writer
+
+    real_flush = Writer.flush
+    calls = {"n": 0}
+
+    def flaky_flush(self: Writer) -> None:
+        calls["n"] += 1
+        if calls["n"] == 2:
+            raise OSError(28, "No space left on device")
+        real_flush(self)
+
+    monkeypatch.setattr(Writer, "flush", flaky_flush)
+    with pytest.raises(OSError) as info:
+        with BackgroundLogWriter(tmp_path / "run.mcap", **kwargs()) as log:
+            for k in range(402):  # up to just past the second flush point (10 s)
+                log.state("a1", k * 0.025, state_values(k * 0.025, k))
+    assert info.value.errno == 28
+    assert any(n.startswith("the run so far is kept in ") for n in info.value.__notes__)
+    assert not read_run(tmp_path / "run.mcap.partial", allow_partial=True).complete
