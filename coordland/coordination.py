@@ -12,12 +12,18 @@ message it got from each neighbour. From what it received each vehicle updates
   glide path comes down to it, then the glide path, so the team captures it together; the
   altitude-rate command ``ḣ_ff + k_h (h_cmd - h)`` is clamped and slew-limited
   (``max_hdot_accel_fps2``), so the capture is a smooth push-over, not a step;
+- its touchdown time (``flare = "coordinated"``, the default): every vehicle broadcasts when it
+  would touch down on the nominal profile (coordland.flare.predicted_touchdown_s, minus its
+  in-trail offset); the first to reach the flare height latches the mean of the predictions it
+  holds, the later ones adopt the latched value they receive, and each then flies
+  coordland.flare's height profile ending at that time (plus its offset). ``flare = "own"``
+  keeps each vehicle's own exponential flare of systems/autoland.xml;
 - its speed command ``V_app + k_x * sum_j a_ij ((x_j - d_j) - (x_i - d_i)) + k_v * sum_j a_ij (v_j - v_i)``
   (clamped to ±``max_speed_delta_kts``), where ``d_i = -V_app * offset_s_i`` is the along-track
   slot of an in-trail offset, so times-to-threshold converge (or keep their offsets).
 
 The vertical command goes to every controller as its ``hdot_d`` reference (and to the baseline
-autoland through ``ap/ext/hdot-cmd-fps``); the flare law stays each vehicle's own.
+autoland through ``ap/ext/hdot-cmd-fps``, with ``ap/hdot-source = 2`` in a coordinated flare).
 """
 
 from __future__ import annotations
@@ -29,8 +35,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from coordland.errors import InputError
+from coordland.flare import flare_tau_s, predicted_touchdown_s
 
 GRAPHS = ("all-to-all", "ring", "leader-follower")
+FLARES = ("coordinated", "own")
 KTS_TO_MPS = 1852.0 / 3600.0
 
 
@@ -58,11 +66,21 @@ class CoordinationConfig:
     glideslope_deg: float = 3.0
     tch_ft: float = 50.0  # threshold crossing height of the glide path
     time_offsets_s: dict[str, float] = field(default_factory=dict)  # in-trail slots
+    #: "coordinated": the team's touchdown time, coordland.flare; "own": systems/autoland.xml's
+    flare: str = "coordinated"
+    flare_sink_td_fps: float = 2.0  # touchdown sink of the coordinated profile (|c|)
+    flare_k_h_per_s: float = 1.0  # height error -> sink-rate correction in the flare
+    flare_max_sink_fps: float = 3.0  # catch-up sink bound at the ground (grows by h/tau above)
+    flare_lead_s: float = 1.0  # the profile's rate this far ahead (the controllers' lag)
 
     def validate(self, names: tuple[str, ...]) -> None:
         if self.graph not in GRAPHS:
             raise InputError(
                 f"[coordination] graph {self.graph!r} unknown; valid: {', '.join(GRAPHS)}"
+            )
+        if self.flare not in FLARES:
+            raise InputError(
+                f"[coordination] flare {self.flare!r} unknown; valid: {', '.join(FLARES)}"
             )
         if self.leader and self.leader not in names:
             raise InputError(
@@ -80,10 +98,11 @@ class CoordinationConfig:
                 f"[coordination] time_offsets_s names unknown vehicles: {', '.join(sorted(unknown))}"
             )
         for key in ("rate_hz", "approach_speed_kts", "max_xi_rate_fps", "k_h_per_s", "max_climb_fps", "max_descent_fps",
-                    "max_speed_delta_kts", "max_hdot_accel_fps2"):  # fmt: skip
+                    "max_speed_delta_kts", "max_hdot_accel_fps2", "flare_sink_td_fps",
+                    "flare_k_h_per_s", "flare_max_sink_fps"):  # fmt: skip
             if not getattr(self, key) > 0:
                 raise InputError(f"[coordination] {key} must be > 0, got {getattr(self, key)}")
-        for key in ("kappa_per_s", "k_x_kts_per_m", "k_v", "freeze_below_ft"):
+        for key in ("kappa_per_s", "k_x_kts_per_m", "k_v", "freeze_below_ft", "flare_lead_s"):
             if not getattr(self, key) >= 0:
                 raise InputError(f"[coordination] {key} must be >= 0, got {getattr(self, key)}")
 
@@ -155,6 +174,22 @@ class Shared:
     xi_ft: float  # consensus altitude variable (AGL)
     vc_kts: float
     x_m: float  # along-track position on its own lane
+    #: touchdown time in slot time (its in-trail offset removed): the latched team time once
+    #: ``td_latched``, before that the sender's own prediction (NaN: no coordinated flare)
+    t_td_s: float = math.nan
+    td_latched: bool = False
+
+
+@dataclass(frozen=True, slots=True)
+class FlareTarget:
+    """What a vehicle's coordinated flare flies to (coordland.flare.flare_hdot_cmd)."""
+
+    t_td_s: float  # this vehicle's touchdown time (team time plus its in-trail offset)
+    tau_s: float  # profile time constant, latched at flare entry
+    sink_td_fps: float
+    k_h_per_s: float
+    max_sink_fps: float
+    lead_s: float
 
 
 @dataclass(frozen=True, slots=True)
@@ -167,12 +202,20 @@ class Guidance:
     on_glideslope: bool
     received: dict[str, Shared | None]  # latest message from each neighbour (None: none yet)
     dropped: tuple[str, ...]  # neighbours whose message of this step was lost
+    flare: FlareTarget | None = None  # set once this vehicle latched the team's touchdown time
 
 
 class Coordinator:
     """Consensus state of the whole team; one :meth:`step` per controller step."""
 
-    def __init__(self, config: CoordinationConfig, names: tuple[str, ...], seed: int, dt_s: float):
+    def __init__(
+        self,
+        config: CoordinationConfig,
+        names: tuple[str, ...],
+        seed: int,
+        dt_s: float,
+        flare_height_ft: float = 30.0,
+    ):
         config.validate(names)
         self.config = config
         self.names = names
@@ -203,6 +246,10 @@ class Coordinator:
             for name in names
         ]
         self._tan_gs = math.tan(math.radians(config.glideslope_deg))
+        self.flare_height_ft = flare_height_ft  # systems/autoland.xml ap/flare/height-ft
+        self._offset_s = [config.time_offsets_s.get(name, 0.0) for name in names]
+        #: per vehicle, its latched flare target (None until it flares)
+        self.flare_targets: list[FlareTarget | None] = [None] * n
         self._sin_gs = math.sin(math.radians(config.glideslope_deg))
 
     def glideslope_h_ft(self, x_m: float) -> float:
@@ -216,8 +263,31 @@ class Coordinator:
         vc_kts: list[float],
         x_m: list[float],
         vt_fps: list[float],
+        gear_h_ft: list[float] | None = None,
+        along_speed_fps: list[float] | None = None,
+        flaring: list[bool] | None = None,
     ) -> list[Guidance]:
+        """One update. The last three (main-gear height above the runway, ground speed along
+        the lane, the flare flag of systems/autoland.xml) feed the coordinated flare; without
+        them there is none."""
         cfg = self.config
+        coordinated = (
+            cfg.flare == "coordinated"
+            and gear_h_ft is not None
+            and along_speed_fps is not None
+            and flaring is not None
+        )
+        td = [math.nan] * len(self.names)
+        if coordinated:
+            assert gear_h_ft is not None and along_speed_fps is not None
+            for i, target in enumerate(self.flare_targets):
+                if target is not None:
+                    td[i] = target.t_td_s - self._offset_s[i]
+                else:
+                    td[i] = predicted_touchdown_s(
+                        t_s, gear_h_ft[i], along_speed_fps[i], self._tan_gs,
+                        self.flare_height_ft, cfg.flare_sink_td_fps,
+                    ) - self._offset_s[i]  # fmt: skip
         if self.xi_ft is None:
             self.xi_ft = list(h_ft)
         xi = self.xi_ft
@@ -226,7 +296,8 @@ class Coordinator:
         sent = self._sent
         # broadcast, then deliver what is due (sent delay_steps ago) unless dropped
         for i, queue in enumerate(sent):
-            queue.append(Shared(t_s, xi[i], vc_kts[i], x_m[i]))
+            latched = self.flare_targets[i] is not None
+            queue.append(Shared(t_s, xi[i], vc_kts[i], x_m[i], td[i], latched))
         dropped: list[list[str]] = [[] for _ in self.names]
         for i, nbrs in enumerate(self._nbrs):
             latest = self._latest[i]
@@ -274,6 +345,29 @@ class Coordinator:
                 delta = max(-cfg.max_speed_delta_kts, min(cfg.max_speed_delta_kts, delta))
                 speed = cfg.approach_speed_kts + delta
             received = {name_j: latest[j] for j, _, name_j in nbrs}
-            out.append(Guidance(h_cmd, hdot, speed, on_gs, received, tuple(dropped[i])))
+            if coordinated and self.flare_targets[i] is None and flaring and flaring[i]:
+                assert along_speed_fps is not None
+                self.flare_targets[i] = self._latch(i, td[i], along_speed_fps[i])
+            target = self.flare_targets[i]
+            out.append(
+                Guidance(h_cmd, hdot, speed, on_gs, received, tuple(dropped[i]), target)
+            )
         self.xi_ft = new_xi
         return out
+
+    def _latch(self, i: int, own_td_s: float, along_speed_fps: float) -> FlareTarget:
+        """Vehicle i reaches the flare height: the team's touchdown time is the mean of the
+        latched values it holds, or, when no neighbour has latched yet, the mean of its own
+        prediction and its neighbours' (all in slot time)."""
+        cfg = self.config
+        msgs = [m for m in self._latest[i] if m is not None and math.isfinite(m.t_td_s)]
+        latched = [m.t_td_s for m in msgs if m.td_latched]
+        values = latched if latched else [own_td_s] + [m.t_td_s for m in msgs]
+        team_s = sum(values) / len(values)
+        tau = flare_tau_s(
+            self.flare_height_ft, along_speed_fps, self._tan_gs, cfg.flare_sink_td_fps
+        )
+        return FlareTarget(
+            team_s + self._offset_s[i], tau, cfg.flare_sink_td_fps, cfg.flare_k_h_per_s,
+            cfg.flare_max_sink_fps, cfg.flare_lead_s,
+        )  # fmt: skip

@@ -44,6 +44,8 @@ def thrust_lbs(engine: int) -> str:
 # --- read: runway-relative position computed in systems/ (single source of the geometry) ---
 ALONG_TRACK_M = "ap/runway/along-track-m"  # along the lane from its threshold, + past it
 CROSS_TRACK_M = "ap/runway/cross-track-m"  # from the lane centreline, + to the right
+GEAR_HEIGHT_FT = "ap/runway/gear-height-ft"  # main-gear contact points above the runway
+ALONG_SPEED_FPS = "ap/runway/along-speed-fps"  # ground speed along the lane
 
 # --- write: runway / lane definition (set per vehicle from the scenario) --------------------
 RWY_LAT_DEG = "ap/runway/threshold-lat-deg"
@@ -61,9 +63,11 @@ THROTTLE_MODE = "ap/throttle-mode"  # 0: autothrottle / pilot throttle; 1: exter
 EXT_THROTTLE_CMD_NORM = "fcs/ext/throttle-cmd-norm"  # both throttles when throttle-mode = 1
 THROTTLE_TRIM_NORM = "fcs/throttle-cmd-norm[0]"  # engine 0's trimmed (pilot) throttle
 HDOT_SOURCE = "ap/hdot-source"  # 0: internal glide-slope guidance; 1: external ap/ext/...
+#   outside the flare; 2: external everywhere (the coordinated flare, coordland/flare.py)
 EXT_HDOT_CMD_FPS = "ap/ext/hdot-cmd-fps"
 
 # --- read: guidance outputs of the baseline autoland ----------------------------------------
 HDOT_CMD_FPS = "ap/hdot-cmd-fps"
 GS_H_FT = "ap/glideslope-h-ft"
 FLARE_ACTIVE = "ap/flare-active"
+FLARE_HEIGHT_FT = "ap/flare/height-ft"

@@ -31,8 +31,9 @@ from coordland.controllers.allocation.effectiveness import (
     pitch_effectiveness_pair,
 )
 from coordland.controllers.base import Controller, Observation, PitchCommand, References
-from coordland.coordination import Coordinator, Guidance
+from coordland.coordination import Coordinator, FlareTarget, Guidance
 from coordland.errors import InputError
+from coordland.flare import flare_hdot_cmd, flare_reference
 from coordland.hooks import RunHooks
 from coordland.live.options import LiveOptions
 from coordland.log.background import LogWriter, open_run_log
@@ -120,7 +121,13 @@ def references(raw: list[float], alpha_trim_deg: float, guidance: Guidance | Non
     systems/ (ap/hdot-cmd-fps)."""
     vt = raw[V.I_VT]
     flare = raw[V.I_FLARE] > 0.5
-    hdot_cmd = raw[V.I_HDOT_CMD] if guidance is None or flare else guidance.hdot_cmd_fps
+    if guidance is None:
+        hdot_cmd = raw[V.I_HDOT_CMD]
+    elif flare:
+        target = guidance.flare  # the coordinated flare, once this vehicle latched its time
+        hdot_cmd = raw[V.I_HDOT_CMD] if target is None else coordinated_flare_hdot(raw, target)
+    else:
+        hdot_cmd = guidance.hdot_cmd_fps
     ratio = max(-1.0, min(1.0, hdot_cmd / vt)) if vt > 1.0 else 0.0
     return References(
         hdot_d_fps=hdot_cmd,
@@ -129,6 +136,19 @@ def references(raw: list[float], alpha_trim_deg: float, guidance: Guidance | Non
         speed_cmd_kts=raw[V.I_SPD_CMD] if guidance is None else guidance.speed_cmd_kts,
         flare=flare,
     )
+
+
+def coordinated_flare_hdot(raw: list[float], target: FlareTarget) -> float:
+    """The coordinated flare's altitude-rate command at this step (coordland/flare.py)."""
+    return flare_hdot_cmd(
+        raw[V.I_T], target.t_td_s, raw[V.I_GEAR_H], target.tau_s, target.sink_td_fps,
+        target.k_h_per_s, target.max_sink_fps, target.lead_s,
+    )  # fmt: skip
+
+
+def flare_h_ref_ft(raw: list[float], target: FlareTarget) -> float:
+    """The coordinated flare's height reference (main gear above the runway) at this step."""
+    return flare_reference(target.t_td_s - raw[V.I_T], target.tau_s, target.sink_td_fps)[0]
 
 
 def observation(raw: list[float], dt_s: float, refs: References) -> Observation:
@@ -270,10 +290,13 @@ def _run_scenario(
     if scenario.coordination.enabled:
         names = tuple(f.vehicle.name for f in flights)
         coordinator = Coordinator(
-            scenario.coordination, names, options.seed, 1.0 / scenario.coordination.rate_hz
-        )
+            scenario.coordination, names, options.seed, 1.0 / scenario.coordination.rate_hz,
+            flights[0].vehicle.get(P.FLARE_HEIGHT_FT) if flights else 30.0,
+        )  # fmt: skip
+        # 2: the coordination layer's command also in the flare (the baseline flies it too)
+        source = 2.0 if scenario.coordination.flare == "coordinated" else 1.0
         for f in flights:
-            f.vehicle.set(P.HDOT_SOURCE, 1.0)
+            f.vehicle.set(P.HDOT_SOURCE, source)
     progress = Progress(
         total=duration, description=f"run {controller_name}", unit="s", enabled=options.progress
     )
@@ -368,7 +391,8 @@ def _control_step(
         raws = [f.raw for f in flights]  # a finished vehicle keeps broadcasting its last state
         guidance = coordinator.step(
             t_s, [r[V.I_H_AGL] for r in raws], [r[V.I_VC] for r in raws], [r[V.I_X] for r in raws],
-            [r[V.I_VT] for r in raws],
+            [r[V.I_VT] for r in raws], [r[V.I_GEAR_H] for r in raws], [r[V.I_VX] for r in raws],
+            [r[V.I_FLARE] > 0.5 for r in raws],
         )  # fmt: skip
         for f, new in zip(flights, guidance, strict=True):
             f.guidance = new
@@ -380,6 +404,8 @@ def _control_step(
             continue
         veh, raw, g = f.vehicle, f.raw, f.guidance
         refs = references(raw, veh.alpha_trim_deg, g)
+        if g is not None and g.flare is not None and refs.flare:  # at the controller rate
+            veh.command_guidance(refs.hdot_d_fps, refs.speed_cmd_kts)
         obs = observation(raw, ctrl_dt, refs)
         cmd = f.controller.step(obs if f.sense is None else f.sense(obs))
         if not _finite_command(cmd):
@@ -390,9 +416,13 @@ def _control_step(
         if telemetry is not None:
             log.message(f"/{veh.name}/controller", t_s, {"t_s": t_s, **telemetry},
                         "coordland.ControllerTelemetry", TELEMETRY_SCHEMA)  # fmt: skip
-        log.state(
-            veh.name, t_s, state_values(raw, refs, raw[V.I_HREF] if g is None else g.h_cmd_ft, t_s)
-        )
+        if g is None:
+            h_ref = raw[V.I_HREF]
+        elif g.flare is not None and refs.flare:
+            h_ref = flare_h_ref_ft(raw, g.flare)
+        else:
+            h_ref = g.h_cmd_ft
+        log.state(veh.name, t_s, state_values(raw, refs, h_ref, t_s))
         log.command(veh.name, t_s, f.command)
         if fix:
             log.fix(veh.name, t_s, raw[V.I_LAT], raw[V.I_LON], raw[V.I_H_SL] * geo.FT_TO_M)

@@ -130,6 +130,10 @@ class Vehicle:
     def _set(self, name: str, value: float) -> None:
         self._node(name).set_double_value(float(value))
 
+    def get(self, name: str) -> float:
+        """Read a property that exists."""
+        return float(self._node(name).get_double_value())
+
     def set(self, name: str, value: float) -> None:
         """Write a property that exists (a typo would silently create a new one)."""
         if not self._pm.hasNode(name):
@@ -226,6 +230,8 @@ STATE_PROPS: tuple[str, ...] = (
     P.SPEED_CMD_KTS,
     P.FLARE_ACTIVE,
     P.VG_FPS,
+    P.GEAR_HEIGHT_FT,
+    P.ALONG_SPEED_FPS,
 )
 (
     I_T,
@@ -256,6 +262,8 @@ STATE_PROPS: tuple[str, ...] = (
     I_SPD_CMD,
     I_FLARE,
     I_VG,
+    I_GEAR_H,
+    I_VX,
     I_THRUST,
 ) = range(len(STATE_PROPS) + 1)
 

@@ -145,6 +145,7 @@
 
     <switch name="ap/hdot-cmd-fps">
       <default value="ap/glideslope/hdot-cmd-fps"/>
+      <test value="ap/ext/hdot-cmd-fps"> ap/hdot-source == 2 </test>
       <test value="ap/flare/hdot-cmd-fps"> ap/flare-active == 1 </test>
       <test value="ap/ext/hdot-cmd-fps"> ap/hdot-source == 1 </test>
     </switch>
