@@ -26,6 +26,18 @@ class ControllerOptions:
 
 AUGMENTED = ("fuzzy", "rmnc", "rmnc-mimetic")
 
+#: The shipped parameters of the map alone: what ``--augmentation none`` flies when no
+#: ``--params`` / ``--weights`` is given. The default files' map gains were chosen with the
+#: helper loops on (with them removed the default fuzzy gains leave the envelope); these carry
+#: gains chosen for the map on its own (docs/controllers.md, the ablation).
+BARE_SPEC_PATH = Path(__file__).resolve().parent / "data" / "fuzzy_bare.json"
+BARE_WEIGHTS_PATH = Path(__file__).resolve().parent / "data" / "rmnc_bare.json"
+
+
+def _bare(options: ControllerOptions) -> bool:
+    """``--augmentation none`` without a parameter file of the user's."""
+    return options.augmentation == () and options.params is None
+
 
 def _loop(spec_augmentation: Augmentation | None, options: ControllerOptions) -> Augmentation:
     """The augmentation a fuzzy / rmnc controller flies with: the file's, the CLI's choice of parts."""
@@ -67,7 +79,7 @@ def _fuzzy(options: ControllerOptions) -> Callable[[], Controller]:
 
     if options.weights is not None:
         raise InputError("controller 'fuzzy' takes no --weights")
-    spec = FuzzySpec.load(options.params or DEFAULT_SPEC_PATH)
+    spec = FuzzySpec.load(BARE_SPEC_PATH if _bare(options) else options.params or DEFAULT_SPEC_PATH)
     loop = _loop(spec.augmentation, options)
     return lambda: FuzzyController(spec, loop)
 
@@ -80,14 +92,16 @@ def _rmnc(options: ControllerOptions) -> Callable[[], Controller]:
     from coordland.controllers.rmnc.controller import DEFAULT_WEIGHTS, RmncController
     from coordland.controllers.rmnc.network import load_weights
 
-    path = options.weights or DEFAULT_WEIGHTS
+    bare = _bare(options) and options.weights is None
+    path = BARE_WEIGHTS_PATH if bare else options.weights or DEFAULT_WEIGHTS
     if not path.exists():
         raise InputError(
             f"weights file {path} not found (coordland train --from RUNS... --out FILE)"
         )
     net = load_weights(path)
     check_rmnc_layout(net, str(path))
-    loop = _loop(FuzzySpec.load(options.params or DEFAULT_SPEC_PATH).augmentation, options)
+    teacher = BARE_SPEC_PATH if _bare(options) else options.params or DEFAULT_SPEC_PATH
+    loop = _loop(FuzzySpec.load(teacher).augmentation, options)
     return lambda: RmncController(net, loop, str(path))
 
 
@@ -97,7 +111,7 @@ def _mimetic(options: ControllerOptions) -> Callable[[], Controller]:
     from coordland.controllers.rmnc.controller import MimeticController, MimeticSettings
     from coordland.controllers.rmnc.network import load_weights
 
-    spec = FuzzySpec.load(options.params or DEFAULT_SPEC_PATH)
+    spec = FuzzySpec.load(BARE_SPEC_PATH if _bare(options) else options.params or DEFAULT_SPEC_PATH)
     initial = load_weights(options.weights) if options.weights is not None else None
     if initial is not None:
         check_rmnc_layout(initial, str(options.weights))

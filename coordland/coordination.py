@@ -69,7 +69,7 @@ class CoordinationConfig:
     #: "coordinated": the team's touchdown time, coordland.flare; "own": systems/autoland.xml's
     flare: str = "coordinated"
     flare_sink_td_fps: float = 2.0  # touchdown sink of the coordinated profile (|c|)
-    flare_k_h_per_s: float = 1.0  # height error -> sink-rate correction in the flare
+    flare_k_h_per_s: float = 0.5  # height error -> sink-rate correction in the flare
     flare_max_sink_fps: float = 3.0  # catch-up sink bound at the ground (grows by h/tau above)
     flare_lead_s: float = 1.0  # the profile's rate this far ahead (the controllers' lag)
 
