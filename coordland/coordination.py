@@ -35,7 +35,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from coordland.errors import InputError
-from coordland.flare import flare_tau_s, predicted_touchdown_s
+from coordland.flare import flare_tau_s, predicted_touchdown_s, profile_tau_s
 
 GRAPHS = ("all-to-all", "ring", "leader-follower")
 FLARES = ("coordinated", "own")
@@ -347,7 +347,10 @@ class Coordinator:
             received = {name_j: latest[j] for j, _, name_j in nbrs}
             if coordinated and self.flare_targets[i] is None and flaring and flaring[i]:
                 assert along_speed_fps is not None
-                self.flare_targets[i] = self._latch(i, td[i], along_speed_fps[i])
+                assert gear_h_ft is not None
+                self.flare_targets[i] = self._latch(
+                    i, t_s, td[i], gear_h_ft[i], along_speed_fps[i]
+                )
             target = self.flare_targets[i]
             out.append(
                 Guidance(h_cmd, hdot, speed, on_gs, received, tuple(dropped[i]), target)
@@ -355,19 +358,26 @@ class Coordinator:
         self.xi_ft = new_xi
         return out
 
-    def _latch(self, i: int, own_td_s: float, along_speed_fps: float) -> FlareTarget:
+    def _latch(
+        self, i: int, t_s: float, own_td_s: float, gear_h_ft: float, along_speed_fps: float
+    ) -> FlareTarget:
         """Vehicle i reaches the flare height: the team's touchdown time is the mean of the
         latched values it holds, or, when no neighbour has latched yet, the mean of its own
-        prediction and its neighbours' (all in slot time)."""
+        prediction and its neighbours' (all in slot time); its profile's time constant puts
+        its present height on the profile at its present time to go."""
         cfg = self.config
         msgs = [m for m in self._latest[i] if m is not None and math.isfinite(m.t_td_s)]
         latched = [m.t_td_s for m in msgs if m.td_latched]
         values = latched if latched else [own_td_s] + [m.t_td_s for m in msgs]
         team_s = sum(values) / len(values)
-        tau = flare_tau_s(
+        nominal = flare_tau_s(
             self.flare_height_ft, along_speed_fps, self._tan_gs, cfg.flare_sink_td_fps
         )
+        t_td = team_s + self._offset_s[i]
+        tau = profile_tau_s(
+            max(gear_h_ft, 0.0), t_td - t_s, cfg.flare_sink_td_fps, 0.5 * nominal, 2.0 * nominal
+        )
         return FlareTarget(
-            team_s + self._offset_s[i], tau, cfg.flare_sink_td_fps, cfg.flare_k_h_per_s,
+            t_td, tau, cfg.flare_sink_td_fps, cfg.flare_k_h_per_s,
             cfg.flare_max_sink_fps, cfg.flare_lead_s,
         )  # fmt: skip

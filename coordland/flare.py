@@ -16,9 +16,13 @@ predictions, latched by the first vehicle to flare and adopted by the others):
     Hdot(s) = -|c| e^(s/tau)                          backwards from the ground)
     H(s)    = |c| s,  Hdot = -|c|           s < 0   (past T_td: keep sinking at |c|)
 
-with c the touchdown sink (``flare_hdot_td_fps``) and tau = h_f / (V_x tan(gamma_gs) - |c|),
-the time constant that makes Hdot continuous with the glide path at the flare height h_f
-(the same tau as systems/autoland.xml, latched at flare entry). The command is
+with c the touchdown sink (``flare_sink_td_fps``). The nominal time constant
+tau = h_f / (V_x tan(gamma_gs) - |c|) makes Hdot continuous with the glide path at the flare
+height h_f (the same tau as systems/autoland.xml); at its flare entry each vehicle gets the
+tau that puts its present height on the profile at its present time to go
+(:func:`profile_tau_s`, within half to twice the nominal), so an early or late arrival at
+the flare height is absorbed by a gentler or steeper flare, not left to the feedback. The
+command is
 
     hdot_cmd = clamp(Hdot(s - L) + k (H(s) - h),  -(sink_max + h/tau),  0)
 
@@ -75,6 +79,32 @@ def flare_hdot_cmd(
     h = max(0.0, gear_h_ft)
     cmd = hdot_ref + k_h_per_s * (h_ref - h)
     return max(-(max_sink_fps + h / tau_s), min(0.0, cmd))
+
+
+def profile_tau_s(h_ft: float, s: float, sink_td_fps: float, tau_min_s: float, tau_max_s: float) -> float:
+    """The time constant of the profile through height h at time to go s:
+    |c| tau (e^(s/tau) - 1) = h, solved by bisection (the left side falls with tau, from
+    infinity to |c| s), clamped to [tau_min, tau_max]. A vehicle that reaches the flare height
+    early gets a longer, gentler flare and a late one a shorter one, so each starts its flare
+    on its own profile and all end at the same time."""
+    if s <= 0.0 or sink_td_fps * s >= h_ft:  # cannot make it by then even at the bias sink
+        return tau_min_s if s <= 0.0 else tau_max_s
+
+    def height(tau: float) -> float:
+        return sink_td_fps * tau * math.expm1(min(s / tau, _MAX_EXPONENT))
+
+    lo, hi = tau_min_s, tau_max_s
+    if height(lo) <= h_ft:
+        return lo
+    if height(hi) >= h_ft:
+        return hi
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if height(mid) > h_ft:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
 
 
 def predicted_touchdown_s(
