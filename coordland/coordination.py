@@ -348,13 +348,9 @@ class Coordinator:
             if coordinated and self.flare_targets[i] is None and flaring and flaring[i]:
                 assert along_speed_fps is not None
                 assert gear_h_ft is not None
-                self.flare_targets[i] = self._latch(
-                    i, t_s, td[i], gear_h_ft[i], along_speed_fps[i]
-                )
+                self.flare_targets[i] = self._latch(i, t_s, td[i], gear_h_ft[i], along_speed_fps[i])
             target = self.flare_targets[i]
-            out.append(
-                Guidance(h_cmd, hdot, speed, on_gs, received, tuple(dropped[i]), target)
-            )
+            out.append(Guidance(h_cmd, hdot, speed, on_gs, received, tuple(dropped[i]), target))
         self.xi_ft = new_xi
         return out
 

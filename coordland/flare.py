@@ -44,7 +44,9 @@ import math
 _MAX_EXPONENT = 20.0
 
 
-def flare_tau_s(flare_height_ft: float, along_speed_fps: float, tan_gs: float, sink_td_fps: float) -> float:
+def flare_tau_s(
+    flare_height_ft: float, along_speed_fps: float, tan_gs: float, sink_td_fps: float
+) -> float:
     """The flare time constant: Hdot continuous with the glide path at the flare height."""
     return flare_height_ft / max(1.0, along_speed_fps * tan_gs - sink_td_fps)
 
@@ -81,7 +83,9 @@ def flare_hdot_cmd(
     return max(-(max_sink_fps + h / tau_s), min(0.0, cmd))
 
 
-def profile_tau_s(h_ft: float, s: float, sink_td_fps: float, tau_min_s: float, tau_max_s: float) -> float:
+def profile_tau_s(
+    h_ft: float, s: float, sink_td_fps: float, tau_min_s: float, tau_max_s: float
+) -> float:
     """The time constant of the profile through height h at time to go s:
     |c| tau (e^(s/tau) - 1) = h, solved by bisection (the left side falls with tau, from
     infinity to |c| s), clamped to [tau_min, tau_max]. A vehicle that reaches the flare height

@@ -6,7 +6,8 @@
 
   INTERFACE (coordland/props.py)
     in : ap/autoland-engage (1 engages), ap/hdot-source (0 internal glide slope,
-         1 ap/ext/hdot-cmd-fps; the flare stays internal), ap/ext/hdot-cmd-fps,
+         1 ap/ext/hdot-cmd-fps with the flare below internal, 2 ap/ext/hdot-cmd-fps in the
+         flare too: coordland's coordinated flare, coordland/flare.py), ap/ext/hdot-cmd-fps,
          ap/runway/along-track-m, ap/runway/gear-height-ft, ap/runway/along-speed-fps
          (systems/runway_geometry.xml).
     out: ap/hdot-cmd-fps, ap/glideslope-h-ft, ap/flare-active, ap/touchdown,
@@ -22,9 +23,12 @@
     K_h = 0.15 1/s, hdot_min = -18 fps (1080 fpm; the idle descent at 115 KCAS is about
     -25 fps).
   FLARE (exponential, with a touchdown-sink bias)
-    Engages, and latches, when h <= h_f = 35 ft.  hdot_cmd = -h / tau + hdot_td,
-    hdot_td = -2.5 fps. tau = h_f / (V_x tan(gamma_gs) + hdot_td) makes hdot_cmd continuous
-    with the glide slope at entry (tau is latched at entry; about 4.7 s at 115 KCAS).
+    Engages, and latches, when h <= h_f = 30 ft (ap/flare/height-ft).  hdot_cmd = -h / tau +
+    hdot_td, hdot_td = -1.5 fps (ap/flare/hdot-td-fps). tau = h_f / (V_x tan(gamma_gs) +
+    hdot_td) makes hdot_cmd continuous with the glide slope at entry (tau is latched at entry;
+    about 3.5 s at 115 KCAS). ap/flare-active also tells coordland when a vehicle flares; with
+    ap/hdot-source = 2 the command in the flare is coordland's (the same profile family, run
+    to the team's touchdown time).
     Without the bias h(t) = h_f e^(-t/tau) never reaches the ground.
   PITCH INNER LOOP
     e_h       = hdot_cmd - hdot                             (fps)
@@ -34,7 +38,7 @@
       The integrator is held while theta_cmd is clipped in the direction of e_h
       (anti-windup), held after main-gear touchdown and reset while disengaged.
     de_ap     = -K_theta (theta_cmd - theta) + K_q q        (deg; de > 0 is nose down)
-    Gains: K_p = 0.10 deg/fps, K_i = 0.05 deg/ft, K_theta = 1.0, K_q = 0.5 deg/(deg/s).
+    Gains: K_p = 0.6 deg/fps, K_i = 0.1 deg/ft, K_theta = 1.0, K_q = 0.5 deg/(deg/s) (the property values below).
   TOUCHDOWN
     ap/touchdown latches at the first main-gear contact: theta_cmd then ramps from the
     present attitude down to -1 deg at 1.5 deg/s (the nose is lowered onto its gear).
