@@ -61,6 +61,24 @@ def forward_jacobian(
     y, jac
         Normalised outputs (m, n_outputs) and dy/dtheta with rows ordered sample-major
         (row i * n_outputs + k is sample i, output k), shape (m * n_outputs, n_params).
+        The entries are those of :func:`forward_jacobian_t`, rearranged.
+    """
+    y, jt = forward_jacobian_t(theta, xn, config)
+    m, n_o = xn.shape[0], config.n_outputs
+    jac = np.ascontiguousarray(jt.reshape(-1, n_o, m).transpose(2, 1, 0)).reshape(m * n_o, -1)
+    return y, jac
+
+
+def forward_jacobian_t(
+    theta: FloatArray, xn: FloatArray, config: RoughNetConfig
+) -> tuple[FloatArray, FloatArray]:
+    """Network output and the *transposed* Jacobian, the layout the LM update uses.
+
+    Returns ``y`` (m, n_outputs) and ``jt`` of shape (n_params, n_outputs * m): column
+    ``k * m + i`` is output k of sample i (output-major). Every block is one broadcast product
+    whose innermost axis is the m samples (long and contiguous), instead of the 2- or 3-long
+    axes of the sample-major layout: about 4x faster for the mimetic window (1600 x 102;
+    issue 11). Each entry is the same floating-point product as in the sample-major form.
     """
     raw = unflatten(theta, config)
     m, n_o = xn.shape[0], config.n_outputs
@@ -90,35 +108,36 @@ def forward_jacobian(
         dh_beta = (hi - lo) * (beta * (1.0 - beta))
     w2 = raw["W2"]
     y = h @ w2.T + raw["b2"]
-    # Each block is written straight into its columns of one (m, o, n_params) array, in the
-    # order of RoughNetConfig.raw_shapes: the same products as concatenating the blocks (bit
-    # for bit), a third less time (no temporaries, no copy; issue 11)
+    # blocks in the order of RoughNetConfig.raw_shapes, each (rows, n_o, m); w2t[j, k, None]
+    # broadcasts a weight over the samples, xt[l] is input l of every sample
     n_h, n_i = config.n_hidden, config.n_inputs
-    jac = np.empty((m, n_o, theta.shape[0]))
+    jt = np.empty((theta.shape[0], n_o, m))
+    xt = np.ascontiguousarray(xn.T)  # (n_i, m)
+    w2t = w2.T[:, :, None]  # (H, o, 1)
     hi = n_h * n_i
-    a_sum = jac[:, :, 2 * hi : 2 * hi + n_h]  # b_L: dy_k / d(b_L)_j, shape (m, o, H)
-    np.multiply((gu + gl)[:, None, :], w2[None, :, :], out=a_sum)
-    a_up = gu[:, None, :] * w2[None, :, :]  # dy_k / d(net_U)_j
+    a_sum = jt[2 * hi : 2 * hi + n_h]  # b_L: dy_k / d(b_L)_j, (H, o, m)
+    np.multiply((gu + gl).T[:, None, :], w2t, out=a_sum)
+    a_up = gu.T[:, None, :] * w2t  # dy_k / d(net_U)_j
     np.multiply(
-        a_sum[..., None], xn[:, None, None, :], out=jac[:, :, :hi].reshape(m, n_o, n_h, n_i)
+        a_sum[:, None], xt[None, :, None, :], out=jt[:hi].reshape(n_h, n_i, n_o, m)
     )  # W_L
     np.multiply(
-        a_up[..., None], sig_dw[None, None] * xn[:, None, None, :],
-        out=jac[:, :, hi : 2 * hi].reshape(m, n_o, n_h, n_i),
+        a_up[:, None], (sig_dw[:, :, None] * xt[None])[:, :, None, :],
+        out=jt[hi : 2 * hi].reshape(n_h, n_i, n_o, m),
     )  # D_W  # fmt: skip
     off = 2 * hi + n_h
-    np.multiply(a_up, sig_db, out=jac[:, :, off : off + n_h])  # D_b
+    np.multiply(a_up, sig_db[:, None, None], out=jt[off : off + n_h])  # D_b
     off += n_h
     if dh_beta is not None:
-        np.multiply(dh_beta[:, None, :], w2[None, :, :], out=jac[:, :, off : off + n_h])  # b_beta
+        np.multiply(dh_beta.T[:, None, :], w2t, out=jt[off : off + n_h])  # b_beta
         off += n_h
     eye = np.eye(n_o)
     np.multiply(
-        eye[None, :, :, None], h[:, None, None, :],
-        out=jac[:, :, off : off + n_o * n_h].reshape(m, n_o, n_o, n_h),
+        eye[:, None, :, None], h.T[None, :, None, :],
+        out=jt[off : off + n_o * n_h].reshape(n_o, n_h, n_o, m),
     )  # W2  # fmt: skip
-    jac[:, :, off + n_o * n_h :] = eye  # b2
-    return y, jac.reshape(m * n_o, -1)
+    jt[off + n_o * n_h :] = eye[:, :, None]  # b2
+    return y, jt.reshape(theta.shape[0], n_o * m)
 
 
 @dataclass(frozen=True, slots=True)
@@ -348,16 +367,19 @@ class MimeticLearner:
         n = min(self._n_seen, self.window)
         xw, yw = self._x[:n], self._y[:n]
         theta = self._theta
-        y_hat, jac = forward_jacobian(theta, xw, self.config)
-        e = (yw - y_hat).reshape(-1)
+        # the transposed Jacobian (output-major columns, e in the same order): np.dot of an
+        # array with its own transpose is one symmetric rank-k update (BLAS syrk), half the
+        # products of a general matrix product (issue 11)
+        y_hat, jt = forward_jacobian_t(theta, xw, self.config)
+        e = (yw - y_hat).T.reshape(-1)
         loss = float(e @ e)
         for it in range(self.lm_iterations):
             if it > 0:
-                y_hat, jac = forward_jacobian(theta, xw, self.config)
-                e = (yw - y_hat).reshape(-1)
+                y_hat, jt = forward_jacobian_t(theta, xw, self.config)
+                e = (yw - y_hat).T.reshape(-1)
             # J_e = de/dtheta = -jac, so Eq. 10 w - eta (J_e'J_e + mu I)^-1 J_e'e is a "+" here
-            jtj = jac.T @ jac
-            jte = jac.T @ e
+            jtj = np.dot(jt, jt.T)
+            jte = jt @ e
             accepted = False
             for _ in range(MAX_TRIES):
                 cand = theta + self._eta * np.linalg.solve(jtj + self._mu * self._eye, jte)
