@@ -118,9 +118,7 @@ def forward_jacobian_t(
     a_sum = jt[2 * hi : 2 * hi + n_h]  # b_L: dy_k / d(b_L)_j, (H, o, m)
     np.multiply((gu + gl).T[:, None, :], w2t, out=a_sum)
     a_up = gu.T[:, None, :] * w2t  # dy_k / d(net_U)_j
-    np.multiply(
-        a_sum[:, None], xt[None, :, None, :], out=jt[:hi].reshape(n_h, n_i, n_o, m)
-    )  # W_L
+    np.multiply(a_sum[:, None], xt[None, :, None, :], out=jt[:hi].reshape(n_h, n_i, n_o, m))  # W_L
     np.multiply(
         a_up[:, None], (sig_dw[:, :, None] * xt[None])[:, :, None, :],
         out=jt[hi : 2 * hi].reshape(n_h, n_i, n_o, m),

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from coordland.controllers.rmnc.mimetic import forward_jacobian
+from coordland.controllers.rmnc.mimetic import forward_jacobian, forward_jacobian_t
 from coordland.controllers.rmnc.network import RoughNetConfig, init_raw, unflatten
 
 pytestmark = pytest.mark.unit
@@ -71,3 +71,36 @@ def test_in_place_jacobian_is_the_concatenated_one_bit_for_bit(
     assert jac.shape == ref.shape and jac.flags["C_CONTIGUOUS"]
     assert np.array_equal(jac, ref)
     assert np.array_equal(np.signbit(jac), np.signbit(ref))  # even the zeros' signs
+
+
+@pytest.mark.parametrize("combination", ["average", "weighted"])
+@pytest.mark.parametrize("activation", ["tanh", "sigmoid"])
+def test_transposed_jacobian_is_the_same_entries_and_gives_the_same_normal_equations(
+    combination: str, activation: str
+) -> None:
+    """The LM update builds J transposed with output-major columns (issue 11: the sample axis
+    innermost made the Jacobian ~3x cheaper) and forms J'J as np.dot(jt, jt.T) (one BLAS
+    syrk). The entries must be the sample-major ones permuted, bit for bit, and the normal
+    equations those of jac.T @ jac up to rounding: a wrong permutation (outputs and samples
+    interleaved the other way) would pair residuals with the wrong rows and change J'e."""
+    config = RoughNetConfig(n_hidden=6, activation=activation, combination=combination)  # type: ignore[arg-type]
+    rng = np.random.default_rng(11)
+    theta = init_raw(config, rng) * 2.0
+    xn = rng.normal(size=(53, config.n_inputs))
+    y, jt = forward_jacobian_t(theta, xn, config)
+    y2, jac = forward_jacobian(theta, xn, config)
+    m, n_o = xn.shape[0], config.n_outputs
+    assert np.array_equal(y, y2)
+    assert jt.shape == (config.n_params, n_o * m)
+    assert np.array_equal(jt.reshape(-1, n_o, m).transpose(2, 1, 0).reshape(m * n_o, -1), jac)
+    e_sample_major = rng.normal(size=(m, n_o))
+    jtj = np.dot(jt, jt.T)
+    assert np.array_equal(jtj, jtj.T)
+    ref = jac.T @ jac
+    np.testing.assert_allclose(jtj, ref, rtol=0, atol=1e-12 * np.abs(ref).max())
+    np.testing.assert_allclose(
+        jt @ e_sample_major.T.reshape(-1),
+        jac.T @ e_sample_major.reshape(-1),
+        rtol=1e-12,
+        atol=1e-12,
+    )
