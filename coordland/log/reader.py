@@ -13,7 +13,7 @@ import json
 import re
 import struct
 import zlib
-from collections.abc import Iterable
+from collections.abc import Container, Iterable
 from dataclasses import dataclass, field
 from io import BytesIO
 from operator import itemgetter
@@ -111,7 +111,25 @@ def _record(cls: Any, body: bytes | memoryview) -> Any:
     return cls.read(ReadDataStream(BytesIO(body)))
 
 
-def _scan(blob: bytes, wanted: Iterable[str] | None) -> _Scan:
+class RunTopics:
+    """The topics :func:`read_run` decodes, as a container: ``/log`` and each vehicle's
+    ``/V/state``, ``/V/touchdown`` and (with ``commands``) ``/V/command``. The walk keeps the
+    bytes of these only; the 3D poses, map fixes, controller telemetry and coordination
+    messages, most of a log, are skipped (issue 11: the metrics read of a tuning evaluation)."""
+
+    def __init__(self, commands: bool = True) -> None:
+        self.suffixes = ("state", "touchdown", "command") if commands else ("state", "touchdown")
+
+    def __contains__(self, topic: object) -> bool:
+        if topic == "/log":
+            return True
+        if not isinstance(topic, str):
+            return False
+        parts = topic.split("/")
+        return len(parts) == 3 and parts[0] == "" and parts[2] in self.suffixes
+
+
+def _scan(blob: bytes, wanted: Iterable[str] | RunTopics | None) -> _Scan:
     """Walk the records; collect metadata, channels, and the messages of the wanted topics.
 
     Every chunk's CRC is checked (a chunk that does not decompress counts as damaged too), then
@@ -121,7 +139,9 @@ def _scan(blob: bytes, wanted: Iterable[str] | None) -> _Scan:
     what was found (the first entry is the one reported).
     """
     scan = _Scan()
-    wanted_topics = None if wanted is None else set(wanted)
+    wanted_topics: Container[str] | None = (
+        None if wanted is None else wanted if isinstance(wanted, RunTopics) else set(wanted)
+    )
     wanted_ids: set[int] = set()
     view = memoryview(blob)
     offset = len(MCAP_MAGIC)
@@ -239,7 +259,7 @@ def _check_footer(
 def _add_missing_definitions(
     scan: _Scan,
     records: list[tuple[int, memoryview]],
-    wanted_topics: set[str] | None,
+    wanted_topics: Container[str] | None,
     wanted_ids: set[int],
 ) -> None:
     """Schemas and channels of the (CRC-checked) summary that the data section did not yield,
@@ -322,7 +342,7 @@ def _add_definition(
     scan: _Scan,
     opcode: int,
     body: bytes | memoryview,
-    wanted_topics: set[str] | None,
+    wanted_topics: Container[str] | None,
     wanted_ids: set[int],
 ) -> None:
     if opcode == Opcode.SCHEMA:
@@ -345,7 +365,7 @@ def _add_message(scan: _Scan, blob: bytes, body: int, end: int, wanted_ids: set[
 
 
 def _scan_chunk(
-    scan: _Scan, data: bytes, wanted_topics: set[str] | None, wanted_ids: set[int]
+    scan: _Scan, data: bytes, wanted_topics: Container[str] | None, wanted_ids: set[int]
 ) -> None:
     view = memoryview(data)
     offset, end = 0, len(data)
@@ -451,8 +471,9 @@ def _check_complete(scan: _Scan, where: str, allow_partial: bool) -> bool:
     return True
 
 
-def read_run(path: Path, *, allow_partial: bool = False) -> RunLog:
-    """Read a coordland run log.
+def read_run(path: Path, *, allow_partial: bool = False, commands: bool = True) -> RunLog:
+    """Read a coordland run log (``commands=False``: ``RunLog.command`` holds empty tables,
+    for readers that do not use them, such as the metrics; the rest is the same).
 
     Raises
     ------
@@ -463,7 +484,7 @@ def read_run(path: Path, *, allow_partial: bool = False) -> RunLog:
     """
     path = Path(path)
     where = f"run log {path}"
-    scan = _scan(_open_bytes(path), None)
+    scan = _scan(_open_bytes(path), RunTopics(commands))
     complete = _check_complete(scan, where, allow_partial)
     if "run" not in scan.metadata:
         raise InputError(f"{where}: an MCAP file without the coordland 'run' metadata record")
@@ -482,7 +503,7 @@ def read_run(path: Path, *, allow_partial: bool = False) -> RunLog:
             (state, "state", STATE_FIELDS),
             (command, "command", COMMAND_FIELDS),
         ):
-            channel = topics.get(f"/{v}/{suffix}")
+            channel = topics.get(f"/{v}/{suffix}") if suffix != "command" or commands else None
             rows = _decode(scan, channel, where, True)[1] if channel else []
             table[v] = _table(rows, fields, where, f"/{v}/{suffix}")
         channel = topics.get(f"/{v}/touchdown")

@@ -194,7 +194,7 @@ def metrics_from_file(
     """
     from coordland.log.reader import read_run
 
-    run = read_run(Path(path), allow_partial=allow_incomplete)
+    run = read_run(Path(path), allow_partial=allow_incomplete, commands=False)  # unused here
     if not run.complete and not allow_incomplete:
         raise InputError(f"run log {path}: incomplete (truncated or unfinished run)")
     return compute_metrics(run, config)
