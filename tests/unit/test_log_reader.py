@@ -225,3 +225,36 @@ def test_old_17g_logs_read_exactly_with_the_fast_json(tmp_path: Path) -> None:
     assert math.copysign(1.0, alpha[1]) == -1.0
     assert state["t_s"].tolist() == [0.0, 1.0, 2.0]
     assert state[names[5]].tolist() == [float("%.17g" % (5 / 7.0))] * 3
+
+
+def test_read_run_skips_what_it_does_not_decode_and_commands_false_leaves_them_out(
+    tmp_path: Path,
+) -> None:
+    """Issue 11: the metrics read of a tuning evaluation cost 13 % of its flight, most of it
+    spent keeping the bytes of channels read_run never decodes (poses, fixes, controller
+    telemetry). read_run now keeps /log and the per-vehicle state, touchdown and command
+    channels only; commands=False (the metrics) drops the command tables too. The tables it
+    returns must be the same either way, and a generic channel stays readable by read_topic."""
+    path = tmp_path / "run.mcap"
+    rng = random.Random(3)
+    with RunLogWriter(path, vehicles=("a1", "a2"), metadata={"controller": "test"}) as log:
+        log.event(0.0, "INFO", "start", None)
+        for k in range(10):
+            t_s = k / 40.0
+            for v in ("a1", "a2"):
+                log.state(v, t_s, state_row(t_s, rng))
+                log.command(v, t_s, (t_s, False, 1.0, 2.0, 1.0, 2.0, 0.1, 0.1, ""))
+                log.message(f"/{v}/controller", t_s, {"t_s": t_s, "u_deg": rng.random()},
+                            "test.Telemetry", {"type": "object", "properties": {}})  # fmt: skip
+                log.fix(v, t_s, 37.0 + k * 1e-5, -122.0, 100.0)
+        log.touchdown("a2", 0.2, (0.2, 3.5, 250.0, 1.25, 130.0, 6.0, 1.3))
+        log.event(0.25, "INFO", "end: landed", "a2")
+    full = read_run(path)
+    lean = read_run(path, commands=False)
+    for v in ("a1", "a2"):
+        assert lean.state[v].equals(full.state[v]) and len(full.state[v]) == 10
+        assert len(full.command[v]) == 10
+        assert len(lean.command[v]) == 0 and list(lean.command[v].columns) == list(COMMAND_FIELDS)
+    assert lean.touchdown == full.touchdown and set(full.touchdown) == {"a2"}
+    assert lean.events.equals(full.events) and len(full.events) == 2
+    assert len(read_topic(path, "/a1/controller")) == 10
