@@ -94,7 +94,7 @@ def _fly(job: FlyJob) -> list[dict[str, object]]:
     run_scenario(scenario, make, job.controller, RunOptions(
         out, seed=job.draw.seed, parameters=run_parameters(job), duration_s=job.duration_s, hooks=hooks,
     ))  # fmt: skip
-    run = read_run(out)
+    run = read_run(out, commands=False)  # the rows below use no command table
     m = compute_metrics(run)
     rows: list[dict[str, object]] = []
     for name, v in m.vehicles.items():
