@@ -44,6 +44,7 @@ import numpy as np
 
 from coordland.controllers.allocation.effectiveness import (
     pitch_effectiveness,
+    pitch_effectiveness_pair,
     tvc_pitch_moment_lbsft,
 )
 from coordland.controllers.base import Observation, PitchCommand
@@ -167,6 +168,7 @@ class SlidingModeController:
         self.gamma_c_deg: float | None = None
         self.alpha_c_deg: float | None = None
         self.f0_lbs: float | None = None
+        self._b_checked = False  # the effectiveness inputs were validated once (first step)
         self._tel = {}
 
     def _rate(self, key: str, value: float, dt: float) -> float:
@@ -248,13 +250,21 @@ class SlidingModeController:
             )
             / qsc
         )
-        b = pitch_effectiveness(
+        args = (
             m.coeff("Cm_de"), qbar, m.wing_area_ft2, m.chord_ft, thrust, m.nozzle_arm_ft,
             -m.nozzle_z_above_ft, obs.tvc_deg * DEG,
         )  # fmt: skip
+        if self._b_checked and math.isfinite(qbar + thrust + obs.tvc_deg):
+            # the model's constants were checked at the first step and the state is finite:
+            # the unchecked two-float form, the same numbers (issue 11: the checked array form
+            # and a numpy sum of two numbers were 8 % of an smc run)
+            b0, b1 = pitch_effectiveness_pair(*args)
+        else:  # InputError for what the formula cannot use
+            b0, b1 = (float(x) for x in pitch_effectiveness(*args))
+            self._b_checked = True
         # the demand as the allocator sees it (B·u + dcm), bounded to what ±20° can produce
-        cm_lin_now = float(b[0] * obs.elevator_deg * DEG + b[1] * obs.tvc_deg * DEG)
-        cm_max = moment_authority(b)
+        cm_lin_now = b0 * obs.elevator_deg * DEG + b1 * obs.tvc_deg * DEG
+        cm_max = (abs(b0) + abs(b1)) * LIMIT_DEG * DEG  # moment_authority((b0, b1))
         v = max(-cm_max, min(cm_max, cm_lin_now + (cm_req - cm_aero) - cm_ctrl_now))
         dcm = v - cm_lin_now
         # F: speed surface -> thrust
