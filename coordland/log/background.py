@@ -239,6 +239,7 @@ class BackgroundLogWriter:
         if self._status != "open":
             raise InputError(f"run log {self.path}: its writer process died")
         pending: Exception | None = None
+        closing = command[0] == "close"
         try:
             self._send_batch()  # may raise what the child refused in the last batch
         except (OSError, ValueError, InputError) as exc:
@@ -258,13 +259,25 @@ class BackgroundLogWriter:
         self._reap()
         if pending is not None:
             self._status = "aborted" if reply is not None and reply[0] == "done" else "failed"
-            raise pending
+            raise self._kept(pending, closing)
         if reply is not None and reply[0] == "done":
             self._status = reply[1]
             return Path(reply[2])
         self._status = "failed"
-        _raise(reply, f"run log {self.path}: its writer process died before finishing")
+        try:
+            _raise(reply, f"run log {self.path}: its writer process died before finishing")
+        except (OSError, ValueError, InputError) as exc:
+            raise self._kept(exc, closing) from None
         raise AssertionError("unreachable")
+
+    def _kept(self, exc: Exception, closing: bool) -> Exception:
+        """``exc`` with the note naming the kept ``.partial``, as the in-process writer's exit
+        gives it, when a refused call surfaces only at ``close`` (the child had not answered
+        yet when the run's last batch went; it then aborts the file). An ``abort`` leaves the
+        note to the caller (``__exit__``)."""
+        if closing and self.partial_path.exists() and hasattr(exc, "add_note"):
+            exc.add_note(f"{lock.KEPT_NOTE}{self.partial_path}")
+        return exc
 
     def close(self) -> Path:
         """Finish the file, fsync it and rename ``NAME.mcap.partial`` to ``NAME.mcap``."""

@@ -156,3 +156,29 @@ def test_a_write_error_in_the_child_is_raised_in_the_run(tmp_path: Path, monkeyp
     run = read_run(tmp_path / "run.mcap.partial", allow_partial=True)
     assert not run.complete and not (tmp_path / "run.mcap").exists()
     assert 0 < len(run.state["a1"]) < 2000
+
+
+def test_a_write_error_that_surfaces_only_at_close_still_names_the_kept_partial(
+    tmp_path: Path, monkeypatch
+) -> None:
+    """The test above was flaky on a loaded machine (issue 11): when the child had not yet
+    answered the refused call by the run's last batch, the error came out of close() without
+    the note naming the kept .partial (the CLI's one line then lost the path). Here the refused
+    call is in the last batch, which only close() sends, so the error always surfaces there."""
+    real_state = RunLogWriter.state
+    calls = {"n": 0}
+
+    def failing_state(self: RunLogWriter, *args: object) -> None:
+        calls["n"] += 1
+        if calls["n"] == 230:  # after the 5 s batch point: in the batch close() sends
+            raise OSError(28, "No space left on device")
+        real_state(self, *args)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(RunLogWriter, "state", failing_state)  # the forked child inherits it
+    with pytest.raises(OSError) as info:
+        with BackgroundLogWriter(tmp_path / "run.mcap", **kwargs()) as log:
+            for k in range(240):  # 6 s at 40 Hz
+                log.state("a1", k * 0.025, state_values(k * 0.025, k))
+    assert info.value.errno == 28
+    assert any(n.startswith("the run so far is kept in ") for n in info.value.__notes__)
+    assert (tmp_path / "run.mcap.partial").exists() and not (tmp_path / "run.mcap").exists()
