@@ -12,7 +12,8 @@ Semantics, compared with the in-process writer:
 
 * construction raises the same ``InputError`` (the child reports it before the first message);
 * the first call the child refuses (a full disk's ``OSError`` with its errno, an unknown
-  vehicle's ``ValueError``) is raised in the parent at its next batch, not at the call itself;
+  vehicle's ``ValueError``) is raised in the parent at its next batch (or by ``close``, with the
+  note naming the kept ``.partial``), not at the call itself;
 * a call is sent at the latest when its simulated time reaches the next flush point of the log
   (every ``flush_interval_s``), so the child flushes its chunks about as often as before;
 * if the parent dies without closing (a JSBSim abort, SIGKILL), the child reads end-of-file and
