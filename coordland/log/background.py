@@ -12,8 +12,7 @@ Semantics, compared with the in-process writer:
 
 * construction raises the same ``InputError`` (the child reports it before the first message);
 * the first call the child refuses (a full disk's ``OSError`` with its errno, an unknown
-  vehicle's ``ValueError``) is raised in the parent at its next batch (or by ``close``, with the
-  note naming the kept ``.partial``), not at the call itself;
+  vehicle's ``ValueError``) is raised in the parent at its next batch, not at the call itself;
 * a call is sent at the latest when its simulated time reaches the next flush point of the log
   (every ``flush_interval_s``), so the child flushes its chunks about as often as before;
 * if the parent dies without closing (a JSBSim abort, SIGKILL), the child reads end-of-file and
@@ -240,7 +239,6 @@ class BackgroundLogWriter:
         if self._status != "open":
             raise InputError(f"run log {self.path}: its writer process died")
         pending: Exception | None = None
-        closing = command[0] == "close"
         try:
             self._send_batch()  # may raise what the child refused in the last batch
         except (OSError, ValueError, InputError) as exc:
@@ -260,7 +258,7 @@ class BackgroundLogWriter:
         self._reap()
         if pending is not None:
             self._status = "aborted" if reply is not None and reply[0] == "done" else "failed"
-            raise self._kept(pending, closing)
+            raise self._kept(pending)
         if reply is not None and reply[0] == "done":
             self._status = reply[1]
             return Path(reply[2])
@@ -268,15 +266,16 @@ class BackgroundLogWriter:
         try:
             _raise(reply, f"run log {self.path}: its writer process died before finishing")
         except (OSError, ValueError, InputError) as exc:
-            raise self._kept(exc, closing) from None
+            raise self._kept(exc) from None
         raise AssertionError("unreachable")
 
-    def _kept(self, exc: Exception, closing: bool) -> Exception:
-        """``exc`` with the note naming the kept ``.partial``, as the in-process writer's exit
-        gives it, when a refused call surfaces only at ``close`` (the child had not answered
-        yet when the run's last batch went; it then aborts the file). An ``abort`` leaves the
-        note to the caller (``__exit__``)."""
-        if closing and self.partial_path.exists() and hasattr(exc, "add_note"):
+    def _kept(self, exc: Exception) -> Exception:
+        """``exc`` with the note saying where the run so far is kept, as ``__exit__`` adds it
+        when the error is met inside the block: a refused call whose reply arrives only at the
+        close (a race on a fast or loaded machine) ended the run without that note."""
+        if self.partial_path.exists() and not any(
+            n.startswith(lock.KEPT_NOTE) for n in getattr(exc, "__notes__", [])
+        ):
             exc.add_note(f"{lock.KEPT_NOTE}{self.partial_path}")
         return exc
 

@@ -158,27 +158,30 @@ def test_a_write_error_in_the_child_is_raised_in_the_run(tmp_path: Path, monkeyp
     assert 0 < len(run.state["a1"]) < 2000
 
 
-def test_a_write_error_that_surfaces_only_at_close_still_names_the_kept_partial(
+def test_a_write_error_met_only_at_the_close_still_says_where_the_run_is_kept(
     tmp_path: Path, monkeypatch
 ) -> None:
-    """The test above was flaky on a loaded machine (issue 11): when the child had not yet
-    answered the refused call by the run's last batch, the error came out of close() without
-    the note naming the kept .partial (the CLI's one line then lost the path). Here the refused
-    call is in the last batch, which only close() sends, so the error always surfaces there."""
-    real_state = RunLogWriter.state
+    """The race behind a flaky test: when the refused call is in the last batch, the child's
+    reply arrives only at the close, after the block ended normally, so ``__exit__`` never saw
+    the error and the OSError left without "the run so far is kept in ..." (seen on a clean
+    clone under load). The run ends right after the failing flush point here, whichever way the
+    race goes."""
+    from mcap.writer import Writer
+
+    real_flush = Writer.flush
     calls = {"n": 0}
 
-    def failing_state(self: RunLogWriter, *args: object) -> None:
+    def flaky_flush(self: Writer) -> None:
         calls["n"] += 1
-        if calls["n"] == 230:  # after the 5 s batch point: in the batch close() sends
+        if calls["n"] == 2:
             raise OSError(28, "No space left on device")
-        real_state(self, *args)  # type: ignore[arg-type]
+        real_flush(self)
 
-    monkeypatch.setattr(RunLogWriter, "state", failing_state)  # the forked child inherits it
+    monkeypatch.setattr(Writer, "flush", flaky_flush)
     with pytest.raises(OSError) as info:
         with BackgroundLogWriter(tmp_path / "run.mcap", **kwargs()) as log:
-            for k in range(240):  # 6 s at 40 Hz
+            for k in range(402):  # up to just past the second flush point (10 s)
                 log.state("a1", k * 0.025, state_values(k * 0.025, k))
     assert info.value.errno == 28
     assert any(n.startswith("the run so far is kept in ") for n in info.value.__notes__)
-    assert (tmp_path / "run.mcap.partial").exists() and not (tmp_path / "run.mcap").exists()
+    assert not read_run(tmp_path / "run.mcap.partial", allow_partial=True).complete
