@@ -98,7 +98,7 @@ def _fly(job: FlyJob) -> list[dict[str, object]]:
         out, seed=job.draw.seed, parameters=run_parameters(job), duration_s=job.duration_s, hooks=hooks,
         live=job.live,
     ))  # fmt: skip
-    run = read_run(out)
+    run = read_run(out, commands=False)  # the rows below use no command table
     m = compute_metrics(run)
     rows: list[dict[str, object]] = []
     for name, v in m.vehicles.items():
