@@ -79,8 +79,14 @@ def fly(controller: str, config: Config, out_dir: Path, seed: int) -> dict[str, 
 
     root = jsbsim_root()
     scenario = load_scenario(resolve_scenario_path(None, root / "scripts"), root / "scripts")
-    params = BARE_PARAMS if config.bare_file else None
-    weights = BARE_WEIGHTS if config.bare_file and controller == "rmnc" else None
+    from coordland.controllers.fuzzy.engine import DEFAULT_SPEC_PATH
+    from coordland.controllers.rmnc.controller import DEFAULT_WEIGHTS
+
+    # the files named explicitly: `--augmentation none` alone would fly the bare files
+    params = BARE_PARAMS if config.bare_file else DEFAULT_SPEC_PATH
+    weights = (
+        (BARE_WEIGHTS if config.bare_file else DEFAULT_WEIGHTS) if controller == "rmnc" else None
+    )
     make = controller_factory(controller, ControllerOptions(params, weights, config.augmentation))
     name = config.label.replace(" ", "_").replace("(", "").replace(")", "").replace(".", "_")
     path = out_dir / f"{controller}_{name}_s{seed}.mcap"

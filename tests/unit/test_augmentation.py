@@ -161,3 +161,25 @@ def test_augmentation_block_round_trips_and_is_checked(tmp_path: Path) -> None:
 def test_sample_model_is_unused() -> None:
     assert not isinstance(MODEL, VehicleModel)  # the check hands it through only
     assert len(sample_observations()) == 400
+
+
+def test_augmentation_none_alone_flies_the_bare_files() -> None:
+    # Story: `coordland run --controller fuzzy --augmentation none` flew the default file's map
+    # gains, which were chosen with the helper loops on: all three vehicles left the envelope
+    # at alpha about -16 deg. The map's own shipped gains are the bare files; a parameter file
+    # the user names still wins.
+    from coordland.controllers.fuzzy.controller import spec_sha256
+    from coordland.controllers.registry import BARE_SPEC_PATH, BARE_WEIGHTS_PATH
+
+    def sha(path: Path) -> str:
+        return spec_sha256(FuzzySpec.load(path))
+
+    bare = controller_factory("fuzzy", ControllerOptions(augmentation=()))()
+    assert bare.identity()["fuzzy_spec_sha256"] == sha(BARE_SPEC_PATH)  # type: ignore[attr-defined]
+    assert bare.augmentation.enabled == ()  # type: ignore[attr-defined]
+    named = controller_factory(
+        "fuzzy", ControllerOptions(params=DEFAULT_SPEC_PATH, augmentation=())
+    )()
+    assert named.identity()["fuzzy_spec_sha256"] == sha(DEFAULT_SPEC_PATH)  # type: ignore[attr-defined]
+    net = controller_factory("rmnc", ControllerOptions(augmentation=()))()
+    assert str(BARE_WEIGHTS_PATH) in json.dumps(net.identity())  # type: ignore[attr-defined]
