@@ -72,6 +72,9 @@ class CoordinationConfig:
     flare_k_h_per_s: float = 0.5  # height error -> sink-rate correction in the flare
     flare_max_sink_fps: float = 3.0  # catch-up sink bound at the ground (grows by h/tau above)
     flare_lead_s: float = 1.0  # the profile's rate this far ahead (the controllers' lag)
+    #: a neighbour's touchdown time further than this from the own prediction is not counted
+    #: (a vehicle with a failed actuator, off its schedule or down, must not drag the team)
+    flare_accept_s: float = 3.0
 
     def validate(self, names: tuple[str, ...]) -> None:
         if self.graph not in GRAPHS:
@@ -102,7 +105,14 @@ class CoordinationConfig:
                     "flare_k_h_per_s", "flare_max_sink_fps"):  # fmt: skip
             if not getattr(self, key) > 0:
                 raise InputError(f"[coordination] {key} must be > 0, got {getattr(self, key)}")
-        for key in ("kappa_per_s", "k_x_kts_per_m", "k_v", "freeze_below_ft", "flare_lead_s"):
+        for key in (
+            "kappa_per_s",
+            "k_x_kts_per_m",
+            "k_v",
+            "freeze_below_ft",
+            "flare_lead_s",
+            "flare_accept_s",
+        ):
             if not getattr(self, key) >= 0:
                 raise InputError(f"[coordination] {key} must be >= 0, got {getattr(self, key)}")
 
@@ -283,6 +293,8 @@ class Coordinator:
             for i, target in enumerate(self.flare_targets):
                 if target is not None:
                     td[i] = target.t_td_s - self._offset_s[i]
+                elif not math.isfinite(gear_h_ft[i]):  # not flying any more: no schedule
+                    td[i] = math.nan
                 else:
                     td[i] = predicted_touchdown_s(
                         t_s, gear_h_ft[i], along_speed_fps[i], self._tan_gs,
@@ -345,7 +357,13 @@ class Coordinator:
                 delta = max(-cfg.max_speed_delta_kts, min(cfg.max_speed_delta_kts, delta))
                 speed = cfg.approach_speed_kts + delta
             received = {name_j: latest[j] for j, _, name_j in nbrs}
-            if coordinated and self.flare_targets[i] is None and flaring and flaring[i]:
+            if (
+                coordinated
+                and self.flare_targets[i] is None
+                and flaring
+                and flaring[i]
+                and math.isfinite(td[i])
+            ):
                 assert along_speed_fps is not None
                 assert gear_h_ft is not None
                 self.flare_targets[i] = self._latch(i, t_s, td[i], gear_h_ft[i], along_speed_fps[i])
@@ -359,10 +377,16 @@ class Coordinator:
     ) -> FlareTarget:
         """Vehicle i reaches the flare height: the team's touchdown time is the mean of the
         latched values it holds, or, when no neighbour has latched yet, the mean of its own
-        prediction and its neighbours' (all in slot time); its profile's time constant puts
-        its present height on the profile at its present time to go."""
+        prediction and its neighbours' (all in slot time), counting only values within
+        ``flare_accept_s`` of its own prediction; its profile's time constant puts its present
+        height on the profile at its present time to go."""
         cfg = self.config
-        msgs = [m for m in self._latest[i] if m is not None and math.isfinite(m.t_td_s)]
+        accept = cfg.flare_accept_s
+        msgs = [
+            m
+            for m in self._latest[i]
+            if m is not None and math.isfinite(m.t_td_s) and abs(m.t_td_s - own_td_s) <= accept
+        ]  # a neighbour in trouble (far off its own schedule, or down) must not drag the team
         latched = [m.t_td_s for m in msgs if m.td_latched]
         values = latched if latched else [own_td_s] + [m.t_td_s for m in msgs]
         team_s = sum(values) / len(values)

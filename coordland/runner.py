@@ -391,8 +391,9 @@ def _control_step(
         raws = [f.raw for f in flights]  # a finished vehicle keeps broadcasting its last state
         guidance = coordinator.step(
             t_s, [r[V.I_H_AGL] for r in raws], [r[V.I_VC] for r in raws], [r[V.I_X] for r in raws],
-            [r[V.I_VT] for r in raws], [r[V.I_GEAR_H] for r in raws], [r[V.I_VX] for r in raws],
-            [r[V.I_FLARE] > 0.5 for r in raws],
+            [r[V.I_VT] for r in raws],
+            [r[V.I_GEAR_H] if f.status == STATUS_FLYING else math.nan for f, r in zip(flights, raws, strict=True)],
+            [r[V.I_VX] for r in raws], [r[V.I_FLARE] > 0.5 for r in raws],
         )  # fmt: skip
         for f, new in zip(flights, guidance, strict=True):
             f.guidance = new

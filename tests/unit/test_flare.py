@@ -135,3 +135,45 @@ def test_the_own_flare_latches_nothing() -> None:
 def test_bad_flare_keys_are_refused(table: dict[str, object], message: str) -> None:
     with pytest.raises(InputError, match=message):
         coordination_from_table(table, NAMES)
+
+
+def test_a_vehicle_far_off_its_schedule_does_not_drag_the_team() -> None:
+    # Story: with a2's elevator stuck at 60 s (scripts/campaigns/mc_elevator_stuck.toml) the
+    # healthy baseline vehicles a1 and a3 landed inside the criteria in only 19 and 14 of 30
+    # runs (30 and 30 with their own flares): a2, crashed or far off the glide path, still
+    # broadcast a touchdown time, and the team time the others latched was its mean with theirs.
+    cfg = CoordinationConfig(flare_lead_s=0.0)
+    coord = Coordinator(cfg, NAMES, 2, 0.1, flare_height_ft=H_F)
+    h = [H_F - 0.5, H_F + 2.0, H_F + 1.0]
+    # a2 is 300 ft up at 30 ft/s-equivalent: its prediction is many seconds late
+    gear = [h[0], 300.0, h[2]]
+    coord.step(
+        0.0, gear, [112.0] * 3, [0.0] * 3, [VX_FPS] * 3, gear, [VX_FPS, 20.0, VX_FPS], [False] * 3
+    )
+    g = coord.step(
+        0.1,
+        gear,
+        [112.0] * 3,
+        [0.0] * 3,
+        [VX_FPS] * 3,
+        gear,
+        [VX_FPS, 20.0, VX_FPS],
+        [True, False, False],
+    )
+    own = predicted_touchdown_s(0.1, gear[0], VX_FPS, TAN_GS, H_F, cfg.flare_sink_td_fps)
+    a3 = predicted_touchdown_s(0.1, gear[2], VX_FPS, TAN_GS, H_F, cfg.flare_sink_td_fps)
+    assert g[0].flare is not None
+    assert g[0].flare.t_td_s == pytest.approx((own + a3) / 2.0)  # a2's time left out
+
+
+def test_a_vehicle_that_is_down_broadcasts_no_schedule() -> None:
+    cfg = CoordinationConfig()
+    coord = Coordinator(cfg, NAMES, 2, 0.1, flare_height_ft=H_F)
+    gear = [H_F + 10.0, math.nan, H_F + 10.0]  # a2 is no longer flying (runner passes NaN)
+    for k in range(3):
+        g = coord.step(
+            0.1 * k, gear, [112.0] * 3, [0.0] * 3, [VX_FPS] * 3, gear, [VX_FPS] * 3, [False] * 3
+        )
+    msg = g[0].received["a2"]
+    assert msg is not None and math.isnan(msg.t_td_s)
+    assert g[1].flare is None
