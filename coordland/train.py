@@ -44,6 +44,7 @@ class TrainOptions:
     holdout_vehicles: tuple[str, ...] = ()  # whole flights held out (default: a random split)
     tests: tuple[Path, ...] = ()  # logs never trained on: the out-of-distribution error
     teacher_params: Path | None = None  # the teacher's fuzzy file (default: the shipped one)
+    command: str | None = None  # created_by (default: this process's argv)
 
 
 @dataclass(frozen=True, slots=True)
@@ -164,7 +165,7 @@ def train(options: TrainOptions) -> TrainResult:
     mask = np.concatenate([np.full(len(f.x), h) for f, h in zip(flights, held, strict=True)])
     x = np.clip(x, box[:, 0], box[:, 1])  # what the teacher's rule base saw
     config = RoughNetConfig(n_hidden=options.n_hidden, combination=options.combination)
-    command = (
+    command = options.command or (
         "coordland train " + " ".join(shlex.quote(a) for a in sys.argv[2:])
         if len(sys.argv) > 2
         else None

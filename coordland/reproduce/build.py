@@ -11,6 +11,7 @@ import pandas as pd
 from coordland.reproduce import figures
 from coordland.reproduce.claims import RMNC, SAMPLE_AGENT, SMC, evaluate_claims
 from coordland.reproduce.conditions import CAMPAIGN_CONDITIONS
+from coordland.reproduce.departures import departures
 from coordland.reproduce.measures import table2_rows
 from coordland.reproduce.report import ReportInputs, write_report
 
@@ -86,6 +87,11 @@ def draw_figures(
     return made, notes
 
 
+def _path(results: dict[str, dict[str, Any]], stage: str) -> Path | None:
+    p = results.get(stage, {}).get("params")
+    return Path(p) if p else None
+
+
 def build_report(
     out: Path, s: Settings, results: dict[str, dict[str, Any]], resumed: list[str]
 ) -> Path:
@@ -111,5 +117,6 @@ def build_report(
         tuning=tuning, training=results.get("train", {}), rows=rows, controllers=CONTROLLERS,
         conditions={c.name: c.description for c in CAMPAIGN_CONDITIONS}, verdicts=verdicts,
         figures=made, table2=table2_rows(), projection=projection(results, s.workers), notes=notes,
+        departures=departures(_path(results, "tune_fuzzy"), _path(results, "tune_smc")),
     )  # fmt: skip
     return write_report(inputs, out / "report.md")

@@ -1,65 +1,98 @@
-"""The flight conditions of the campaign and of the teacher's training flights.
+"""The flight conditions of the reproduction, as Monte Carlo campaign dispersions and faults.
 
-Each condition is drawn per run by the Monte Carlo draw of :mod:`coordland.montecarlo`
-(``draw_jobs``: run k's seed, steady wind speed and direction from ``SeedSequence(seed,
-spawn_key=(k,))``), so every controller flies identical draws: the campaign is paired.
+Every set of flights the pipeline makes (teacher flights, robustness screens, the campaign) is
+one :class:`coordland.montecarlo.CampaignSpec` per condition (:mod:`coordland.reproduce.flights`):
+run k of a condition draws its wind, direction and turbulence seed from ``SeedSequence(seed,
+spawn_key=(k, ...))`` whatever the controller, so the controllers fly identical draws (paired;
+docs/montecarlo.md, "Paired draws and seeds"). Each condition has its own seed, so no campaign
+draw was flown in training or in a screen.
 
 Turbulence levels: JSBSim's FGWinds documentation (src/models/atmosphere/FGWinds.h, "Reference
 values (cf. figures 7 and 9 from the milspec)"): light = severity 3 with 15 kt at 20 ft AGL,
 moderate = severity 4 with 30 kt, severe = severity 6 with 45 kt (MIL-F-8785C).
 
-The actuator fault: JSBSim's own actuator malfunction ``fcs/tvc/actuator/malfunction/fail_stuck``
-set on every vehicle right after trim (the TVC nozzle stays where trim left it for the whole
-approach; notes/pitfalls.md, "Faults"). The elevator alone must then fly the pitch axis.
+The actuator fault: the campaign's ``tvc_stuck`` fault (JSBSim's own actuator malfunction
+``fcs/tvc/actuator/malfunction/fail_stuck``) on every vehicle at t = 0 s, the first controller
+step after trim: every nozzle stays where trim left it for the whole approach and the elevator
+alone must fly the pitch axis.
+
+The robustness screen of a tuned member (tuning_stage.py) is issue 8's turbulence acceptance
+check: steady wind uniform in 0-15 kt from any direction, Milspec severity 3 (light).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+from coordland.montecarlo import Distribution, FaultSpec
 
 LIGHT_SEVERITY, LIGHT_WIND_KTS = 3, 15.0  # FGWinds.h reference values
 MODERATE_SEVERITY, MODERATE_WIND_KTS = 4, 30.0
-TVC_STUCK = (("fcs/tvc/actuator/malfunction/fail_stuck", 1.0),)
+VEHICLES = ("a1", "a2", "a3")  # scripts/three_ship.toml
 
 
 @dataclass(frozen=True, slots=True)
 class Condition:
-    """One flight condition: steady wind, Milspec turbulence, JSBSim faults."""
+    """One flight condition: the campaign dispersions and faults, and the seed of its draws."""
 
     name: str
     description: str
-    wind_max_kts: float = 0.0  # steady wind speed uniform in [0, this], direction uniform
-    turbulence_severity: int = 0  # Milspec severity, 0 = off
-    turbulence_wind_kts: float = 0.0  # windspeed_at_20ft_AGL of the turbulence model
-    fault: tuple[tuple[str, float], ...] = ()  # JSBSim properties set after trim
-    seed: int = 2  # root of the per-run draws (the same for every controller)
+    seed: int
+    dispersions: Mapping[str, Any] = field(default_factory=dict)
+    faults: tuple[FaultSpec, ...] = ()
 
 
-CALM = Condition("calm", "calm air: no wind, no turbulence, no fault")
+def _wind(max_kts: float) -> dict[str, Any]:
+    return {"wind_kts": Distribution.uniform(0.0, max_kts), "wind_from_deg": Distribution.uniform(0.0, 360.0)}  # fmt: skip
+
+
+def _turbulence(severity: int, wind_kts: float) -> dict[str, Any]:
+    return {"turbulence_severity": severity, "turbulence_wind_kts": wind_kts}
+
+
+CALM = Condition("calm", "calm air: no wind, no turbulence, no fault", seed=2)
 TURBULENCE = Condition(
     "turbulence",
     "moderate turbulence (Milspec severity 4, 30 kt at 20 ft AGL; JSBSim FGWinds reference "
-    "values) and a steady wind up to 10 kt from a uniform direction",
-    wind_max_kts=10.0,
-    turbulence_severity=MODERATE_SEVERITY,
-    turbulence_wind_kts=MODERATE_WIND_KTS,
+    "values) and a steady wind uniform in 0-10 kt from a uniform direction",
+    seed=2,
+    dispersions={**_wind(10.0), **_turbulence(MODERATE_SEVERITY, MODERATE_WIND_KTS)},
 )
 TVC_FAULT = Condition(
     "tvc_stuck",
-    "actuator fault: every vehicle's TVC nozzle stuck at its trim position "
-    "(fcs/tvc/actuator/malfunction/fail_stuck) and a steady wind up to 10 kt",
-    wind_max_kts=10.0,
-    fault=TVC_STUCK,
+    "actuator fault: every vehicle's TVC nozzle stuck where trim left it from t = 0 s "
+    "(campaign fault tvc_stuck: fcs/tvc/actuator/malfunction/fail_stuck) and a steady wind "
+    "uniform in 0-10 kt",
+    seed=2,
+    dispersions=_wind(10.0),
+    faults=tuple(FaultSpec("tvc_stuck", v, Distribution.fixed(0.0)) for v in VEHICLES),
 )
 CAMPAIGN_CONDITIONS: tuple[Condition, ...] = (CALM, TURBULENCE, TVC_FAULT)
 
-#: The teacher's training flights: light turbulence and steady wind, seeded apart from the
-#: campaign (seed 1002) so that no campaign draw was seen in training.
+#: The teacher's training flights: one calm flight, the others in light turbulence.
+TEACHER_CALM = Condition("teacher_calm", "calm air", seed=2)
 TEACHER = Condition(
     "teacher",
-    "light turbulence (Milspec severity 3, 15 kt at 20 ft AGL) and a steady wind up to 10 kt",
-    wind_max_kts=10.0,
-    turbulence_severity=LIGHT_SEVERITY,
-    turbulence_wind_kts=LIGHT_WIND_KTS,
+    "light turbulence (Milspec severity 3, 15 kt at 20 ft AGL) and a steady wind uniform in "
+    "0-10 kt",
     seed=1002,
+    dispersions={**_wind(10.0), **_turbulence(LIGHT_SEVERITY, LIGHT_WIND_KTS)},
+)
+#: Teacher flights never trained on, in a condition not trained on: the out-of-distribution error.
+TEACHER_OOD = Condition(
+    "teacher_ood",
+    "moderate turbulence (Milspec severity 4, 30 kt at 20 ft AGL) and a steady wind uniform "
+    "in 0-10 kt, seeds apart from the campaign's",
+    seed=2002,
+    dispersions={**_wind(10.0), **_turbulence(MODERATE_SEVERITY, MODERATE_WIND_KTS)},
+)
+#: The robustness screen of tuned members (issue 8's turbulence acceptance conditions).
+SCREEN = Condition(
+    "screen",
+    "steady wind uniform in 0-15 kt from a uniform direction, light turbulence (Milspec "
+    "severity 3, 15 kt at 20 ft AGL)",
+    seed=3001,
+    dispersions={**_wind(15.0), **_turbulence(LIGHT_SEVERITY, LIGHT_WIND_KTS)},
 )

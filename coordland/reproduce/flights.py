@@ -1,17 +1,20 @@
-"""Flying a set of controllers over a set of conditions, each flight isolated, scored from its log.
+"""Flying controllers over a condition: one Monte Carlo campaign per (stage, condition).
 
-A thin stage over the Monte Carlo machinery (:mod:`coordland.montecarlo`: the per-run draw and
-the atmosphere properties; :mod:`coordland.batch`: one process per flight, local or Dask). Each
-flight writes ``RUN.mcap`` and, when scored, ``RUN.rows.json`` (the rows of
-:func:`coordland.reproduce.measures.flight_rows`) beside it; a flight whose rows file exists is
-not flown again, so an interrupted stage resumes where it stopped.
+A thin layer over :func:`coordland.montecarlo.run_campaign` (docs/montecarlo.md): paired draws,
+one process per flight, exact resume, the campaign table (touchdown, load factor, J1/J2 per
+vehicle) and its summary with intervals. On top of the campaign's columns each log is scored
+once more for the figures the claims need (:func:`coordland.reproduce.measures.flight_rows`:
+oscillation indices, mean |γ|, tracking error, Table 2 values), in child processes, stored
+beside the log as ``mc_KKKK.measures.json`` so a resumed stage does not read a log twice.
+
+Rows come back labelled with the report's names (:class:`Flyer` ``label``) and the condition.
 """
 
 from __future__ import annotations
 
 import json
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -19,6 +22,9 @@ from typing import Any
 import pandas as pd
 
 from coordland.reproduce.conditions import Condition
+
+#: Wall-time limit of one flight (its process is killed beyond it; the flight counts as failed).
+FLIGHT_TIMEOUT_S = 1800.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -31,124 +37,81 @@ class Flyer:
     weights: str | None = None
 
 
-@dataclass(frozen=True, slots=True)
-class FlightJob:
-    condition: Condition
-    flyer: Flyer
-    run: int
-    seed: int
-    wind_kts: float
-    wind_from_deg: float
-    scenario: str
-    out_path: str
+def campaign_spec(condition: Condition, flyers: Sequence[Flyer], runs: int, scenario: Path) -> Any:
+    """The :class:`CampaignSpec` of ``runs`` draws of ``condition`` for ``flyers``."""
+    from coordland.montecarlo import CampaignSpec
+
+    return CampaignSpec(
+        scenario=str(scenario), controllers=tuple(f.controller for f in flyers), runs=runs,
+        seed=condition.seed, dispersions=dict(condition.dispersions), faults=condition.faults,
+        timeout_s=FLIGHT_TIMEOUT_S,
+        params={f.controller: f.params for f in flyers if f.params},
+        weights={f.controller: f.weights for f in flyers if f.weights},
+        source=f"reproduce condition {condition.name}",
+    )  # fmt: skip
 
 
-def draw(condition: Condition, runs: int) -> list[tuple[int, float, float]]:
-    """(seed, wind speed kt, wind from deg) of each run: ``coordland.montecarlo.draw_jobs``."""
-    from coordland.montecarlo import McConfig, draw_jobs
-
-    config = McConfig(runs=runs, seed=condition.seed, wind_max_kts=condition.wind_max_kts)
-    return [(j.seed, j.wind_kts, j.wind_from_deg) for j in draw_jobs(config, Path("."))]
+def measures_path(log: Path) -> Path:
+    return log.with_name(log.name.removesuffix(".mcap") + ".measures.json")
 
 
-def plan(
-    conditions: Sequence[tuple[Condition, int]],
-    flyers: Sequence[Flyer],
-    scenario: Path,
-    out_dir: Path,
-) -> list[FlightJob]:
-    """Every (condition, run, flyer), flyers innermost: run k of a condition is one draw."""
-    jobs = []
-    for condition, runs in conditions:
-        for k, (seed, wind, wind_from) in enumerate(draw(condition, runs)):
-            for flyer in flyers:
-                path = out_dir / condition.name / flyer.label / f"run_{k:04d}.mcap"
-                jobs.append(FlightJob(condition, flyer, k, seed, wind, wind_from, str(scenario), str(path)))  # fmt: skip
-    return jobs
-
-
-def atmosphere(job: FlightJob) -> tuple[tuple[str, float], ...]:
-    from coordland.montecarlo import McConfig, McJob
-    from coordland.montecarlo import atmosphere as mc_atmosphere
-
-    c = job.condition
-    config = McConfig(runs=1, wind_max_kts=c.wind_max_kts, turbulence_severity=c.turbulence_severity,
-                      turbulence_wind_kts=c.turbulence_wind_kts)  # fmt: skip
-    mc = McJob(job.run, job.seed, job.wind_kts, job.wind_from_deg, job.out_path, config)
-    return mc_atmosphere(mc) + c.fault
-
-
-def rows_path(log: Path) -> Path:
-    return log.with_name(log.name.removesuffix(".mcap") + ".rows.json")
-
-
-def fly(job: FlightJob) -> list[dict[str, Any]]:
-    """One flight, in a child process: fly, score the log it wrote, store the rows."""
-    from coordland.controllers.registry import ControllerOptions, controller_factory
-    from coordland.paths import jsbsim_root
+def score(log: str) -> list[dict[str, Any]]:
+    """The measures of one log (in a child process), stored beside it."""
     from coordland.reproduce.measures import flight_rows
-    from coordland.runner import RunOptions, run_scenario
-    from coordland.scenario import load_scenario
 
-    f, c = job.flyer, job.condition
-    root = jsbsim_root()
-    scenario = load_scenario(Path(job.scenario), root / "scripts")
-    make = controller_factory(f.controller, ControllerOptions(
-        Path(f.params) if f.params else None, Path(f.weights) if f.weights else None))  # fmt: skip
-    note = json.dumps({"reproduce": c.name, "run": job.run, "wind_kts": job.wind_kts,
-                       "wind_from_deg": job.wind_from_deg, "params": f.params, "weights": f.weights})  # fmt: skip
-    out = Path(job.out_path)
-    run_scenario(scenario, make, f.controller,
-                 RunOptions(out, seed=job.seed, parameters=note, properties=atmosphere(job)))  # fmt: skip
-    rows = [{**_keys(job), **r} for r in flight_rows(str(out))]
-    target = rows_path(out)
+    rows = flight_rows(log)
+    target = measures_path(Path(log))
     tmp = target.with_name(target.name + ".partial")
     tmp.write_text(json.dumps(rows, allow_nan=True) + "\n", encoding="utf-8")
     os.replace(tmp, target)
     return rows
 
 
-def _keys(job: FlightJob) -> dict[str, Any]:
-    return {"condition": job.condition.name, "controller": job.flyer.label, "run": job.run,
-            "seed": job.seed, "wind_kts": job.wind_kts, "wind_from_deg": job.wind_from_deg,
-            "log": job.out_path}  # fmt: skip
-
-
-def fly_all(
-    jobs: Sequence[FlightJob],
+def fly_condition(
+    condition: Condition,
+    flyers: Sequence[Flyer],
+    runs: int,
+    scenario: Path,
+    out_dir: Path,
     *,
     workers: int,
     scheduler: str | None,
-    timeout_s: float = 1800.0,
-    progress: Callable[[int, int], None] | None = None,
+    quiet: bool,
+    measures: bool = True,
 ) -> pd.DataFrame:
-    """Fly every job whose rows are not stored yet; return all rows (failed flights: one row
-    with ``end_reason`` "run failed: ..." and ``landed`` False)."""
-    from coordland.batch import run_batch
+    """Fly (or resume) the campaign of ``condition`` into ``out_dir``; one row per flight and
+    vehicle: the campaign's columns, the measures, ``condition`` and ``controller`` = label.
 
-    todo = []
-    for job in jobs:
-        log = Path(job.out_path)
-        if rows_path(log).exists():
-            continue
-        for stale in (log, log.with_name(log.name + ".partial")):  # left by an interrupted stage
-            stale.unlink(missing_ok=True)
-        log.parent.mkdir(parents=True, exist_ok=True)
-        todo.append(job)
-    failed: dict[str, str] = {}
-    outcomes = [] if not todo else run_batch(fly, todo, workers=workers, scheduler=scheduler, timeout_s=timeout_s,
-                         preload=("jsbsim", "pandas", "coordland.runner", "coordland.metrics"))  # fmt: skip
-    for job, out in zip(todo, outcomes, strict=True):
-        if not out.ok:
-            failed[job.out_path] = (out.error or "failed").splitlines()[0]
-    if progress is not None:
-        progress(len(jobs), len(jobs))
-    rows: list[dict[str, Any]] = []
-    for job in jobs:
-        path = rows_path(Path(job.out_path))
-        if path.exists():
-            rows += json.loads(path.read_text(encoding="utf-8"))
-        else:
-            rows.append({**_keys(job), "vehicle": "", "landed": False,
-                         "end_reason": f"run failed: {failed.get(job.out_path, 'no result')}"})  # fmt: skip
-    return pd.DataFrame(rows)
+    A flight that could not be flown keeps the campaign's row (``process_ok`` False, ``landed``
+    False, ``end_reason`` "run failed: ..."), without measures. ``measures`` False: the
+    campaign's columns alone (no log is read again)."""
+    from coordland.batch import run_batch
+    from coordland.montecarlo import run_campaign
+
+    spec = campaign_spec(condition, flyers, runs, scenario)
+    resume = (out_dir / "campaign.json").exists()
+    result = run_campaign(spec, out_dir, workers=workers, scheduler=scheduler, resume=resume,
+                          progress=not quiet)  # fmt: skip
+    table = pd.read_csv(result.csv_path)
+    logs = sorted({str(out_dir / p) for p in table.loc[table["process_ok"].astype(bool), "log"]})
+    todo = [p for p in logs if measures and not measures_path(Path(p)).exists()]
+    if todo:
+        for o in run_batch(score, todo, workers=workers, scheduler=scheduler, timeout_s=600.0,
+                           preload=("pandas", "coordland.metrics", "coordland.log.reader")):  # fmt: skip
+            if not o.ok:
+                raise RuntimeError(f"scoring {todo[o.index]} failed: {o.error.splitlines()[0]}")
+    extra: list[dict[str, Any]] = []
+    for p in logs if measures else []:
+        for r in json.loads(measures_path(Path(p)).read_text(encoding="utf-8")):
+            extra.append({"log": str(Path(p).relative_to(out_dir)), **r})
+    label = {f.controller: f.label for f in flyers}
+    table["controller"] = table["controller"].map(label)
+    table["condition"] = condition.name
+    table["log"] = table["log"].astype(object)
+    if extra:
+        ex = pd.DataFrame(extra)
+        keep = [c for c in ex.columns if c not in table.columns or c in ("log", "vehicle")]
+        table = table.merge(ex[keep], on=["log", "vehicle"], how="left")
+    table["log"] = [str(out_dir / p) if isinstance(p, str) and p else "" for p in table["log"]]
+    table.attrs["summary"] = result.summary
+    return table

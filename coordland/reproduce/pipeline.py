@@ -5,9 +5,12 @@ Layout of DIR::
     reproduce.json           what this reproduction is (budget, scenario hash, version)
     stages/NAME.json         a finished stage: its outputs and wall time (skipped on --resume)
     tune_fuzzy/, tune_smc/   coordland tune runs (their own checkpoint: resumed mid-run)
-    teacher/                 the tuned teacher's flights (RUN.mcap + RUN.rows.json)
-    rmnc.json, rmnc_training.npz, fuzzy_tuned.json, smc_tuned.json
-    campaign/COND/CONTROLLER/run_KKKK.mcap (+ .rows.json), campaign_rows.csv
+    screen/CONTROLLER/...    the robustness screens of the candidates (campaigns)
+    teacher/CONDITION/       the tuned teacher's flights (campaigns: runs/fuzzy/mc_KKKK.mcap)
+    rmnc.json, rmnc.png, rmnc_training.npz, fuzzy_tuned.json, smc_tuned.json
+    campaign/CONDITION/      one campaign per condition (runs/CONTROLLER/mc_KKKK.mcap,
+                             .rows.json, .measures.json; mc_runs.csv, mc_summary.json)
+    campaign_rows.csv, campaign_summaries.json
     report.md, fig*.png, pareto_*.png, mc_comparison.png
 
 Without ``resume`` DIR must not hold a reproduction; with it, DIR's ``reproduce.json`` must
@@ -32,8 +35,14 @@ import pandas as pd
 
 from coordland.errors import InputError
 from coordland.reproduce.budget import PAPER_GENERATIONS, PAPER_POP, Budget
-from coordland.reproduce.conditions import CAMPAIGN_CONDITIONS, TEACHER
-from coordland.reproduce.flights import FlightJob, Flyer, fly_all, plan
+from coordland.reproduce.conditions import (
+    CAMPAIGN_CONDITIONS,
+    TEACHER,
+    TEACHER_CALM,
+    TEACHER_OOD,
+    Condition,
+)
+from coordland.reproduce.flights import Flyer
 
 if TYPE_CHECKING:
     from coordland.tuning.driver import GenerationStats
@@ -85,7 +94,7 @@ def prepare(s: Settings) -> None:
             )
         busy = [
             n
-            for n in ("tune_fuzzy", "tune_smc", "teacher", "campaign", "report.md")
+            for n in ("tune_fuzzy", "tune_smc", "teacher", "screen", "campaign", "report.md")
             if (out / n).exists()
         ]
         if busy:
@@ -142,32 +151,29 @@ class Pipeline:
         self.say(f"stage {name}: done in {result['wall_s']:.0f} s")
         return result
 
-    def fly(self, what: str, jobs: list[FlightJob]) -> pd.DataFrame:
-        from coordland.progress import Progress
-
-        with Progress(
-            total=len(jobs), description=what, unit="flights", enabled=not self.s.quiet
-        ) as bar:
-
-            def show(done: int, total: int) -> None:
-                bar.update(completed=done)
-
-            return fly_all(jobs, workers=self.s.workers, scheduler=self.s.scheduler, progress=show)
-
     # -- stages --------------------------------------------------------------------------
+    def screen(self, label: str, controller: str, params: str | None, weights: str | None,
+               out_dir: Path) -> tuple[bool, dict[str, Any]]:  # fmt: skip
+        from coordland.reproduce.screen import screen
+
+        self.say(f"screen {label}: {self.s.budget.screen_runs} run(s) at wind 0-15 kt, severity 3")
+        r = screen(label, controller, params, weights, self.s.budget.screen_runs, self.s.scenario,
+                   out_dir, workers=self.s.workers, scheduler=self.s.scheduler, quiet=self.s.quiet)  # fmt: skip
+        self.say(f"screen {label}: {'passed' if r.passed else 'FAILED'} ({r.why})")
+        return r.passed, r.to_dict()
+
     def tune(self, controller: str) -> dict[str, Any]:
+        from coordland.progress import Progress
         from coordland.reproduce.tuning_stage import (
+            choose_screened,
             chosen_to_dict,
             evaluations,
             run_tuning,
             untuned_params,
-            write_chosen,
         )
 
         b = self.s.budget
         tune_dir = self.out / f"tune_{controller}"
-        from coordland.progress import Progress
-
         with Progress(total=b.tune_generations, description=f"tune {controller}", unit="generations",
                       enabled=not self.s.quiet) as bar:  # fmt: skip
 
@@ -180,7 +186,13 @@ class Pipeline:
                                  generations=b.tune_generations, workers=self.s.workers,
                                  scheduler=self.s.scheduler, on_generation=on_generation,
                                  base_params=untuned_params(controller))  # fmt: skip
-        chosen = write_chosen(controller, tune_dir, self.out / f"{controller}_tuned.json")
+
+        def screen(i: int, params: Path) -> tuple[bool, dict[str, Any]]:
+            return self.screen(f"{controller} member {i}", controller, str(params), None,
+                               self.out / "screen" / controller / f"member_{i:03d}")  # fmt: skip
+
+        chosen = choose_screened(controller, tune_dir, self.out / f"{controller}_tuned.json",
+                                 screen, b.screen_candidates)  # fmt: skip
         base = [e for e in evaluations(tune_dir) if e["generation"] == 1 and e["index"] == 0]
         untuned = (base[0]["J1"], base[0]["J2"]) if base else (math.nan, math.nan)
         return {
@@ -190,49 +202,74 @@ class Pipeline:
             "untuned_j2": untuned[1],
         }
 
+    def teacher_logs(self, fuzzy_params: Path, condition: Condition, runs: int) -> list[Path]:
+        from coordland.reproduce.flights import fly_condition
+
+        teacher = Flyer("teacher", "fuzzy", params=str(fuzzy_params))
+        out = self.out / "teacher" / condition.name
+        rows = fly_condition(condition, [teacher], runs, self.s.scenario, out, workers=self.s.workers,
+                             scheduler=self.s.scheduler, quiet=self.s.quiet, measures=False)  # fmt: skip
+        flown = rows[rows["process_ok"].astype(bool)]
+        return [Path(p) for p in sorted(set(flown["log"]))]
+
     def train(self, fuzzy_params: Path) -> dict[str, Any]:
         from coordland.reproduce.training_stage import train_rmnc
+        from coordland.reproduce.tuning_stage import regenerate_command
 
         b = self.s.budget
-        teacher = Flyer("teacher", "fuzzy", params=str(fuzzy_params))
-        jobs = plan(
-            [(TEACHER, b.teacher_flights)], [teacher], self.s.scenario, self.out / "teacher"
-        )
-        rows = self.fly("teacher flights", jobs)
-        failed = rows[rows["end_reason"].astype(str).str.startswith("run failed")]
-        logs = [Path(j.out_path) for j in jobs if j.out_path not in set(failed["log"])]
-        if len(logs) < 2:
-            raise InputError(f"train: only {len(logs)} teacher flight(s) completed; need 2")
-        hold = max(1, min(b.teacher_holdout, len(logs) - 1))
-        summary = train_rmnc(logs[:-hold], logs[-hold:], fuzzy_params, self.out / "rmnc.json",
-                             self.out / "rmnc_training.npz", hidden=b.train_hidden, epochs=b.train_epochs)  # fmt: skip
-        summary["teacher_landed_share"] = float(rows["landed"].astype(bool).mean())
+        logs = self.teacher_logs(fuzzy_params, TEACHER_CALM, 1)
+        if b.teacher_flights > 1:
+            logs += self.teacher_logs(fuzzy_params, TEACHER, b.teacher_flights - 1)
+        ood = self.teacher_logs(fuzzy_params, TEACHER_OOD, b.ood_flights)
+        if not logs:
+            raise InputError("train: no teacher flight completed")
+        weights = self.out / "rmnc.json"
+        summary = train_rmnc(logs, ood, fuzzy_params, weights, self.out / "rmnc_training.npz",
+                             hidden=b.train_hidden, epochs=b.train_epochs,
+                             command=f"{regenerate_command()} (stage train)")  # fmt: skip
+        passed, record = self.screen("rmnc", "rmnc", str(fuzzy_params), str(weights),
+                                     self.out / "screen" / "rmnc")  # fmt: skip
+        summary["screen_passed"] = passed
+        summary["screen"] = record
+        summary["teacher_logs"] = len(logs) + len(ood)
         return summary
 
     def campaign(self, fuzzy: Path, smc: Path, weights: Path) -> dict[str, Any]:
+        from coordland.reproduce.flights import fly_condition
+
         b = self.s.budget
         flyers = [
             Flyer("baseline", "baseline"),
             Flyer("fuzzy_tuned", "fuzzy", params=str(fuzzy)),
-            Flyer("rmnc", "rmnc", weights=str(weights)),
+            Flyer("rmnc", "rmnc", params=str(fuzzy), weights=str(weights)),
             Flyer("rmnc_mimetic", "rmnc-mimetic", params=str(fuzzy), weights=str(weights)),
             Flyer("smc_tuned", "smc", params=str(smc)),
         ]
         # The mimetic mode (stage 2: "flown both mimetic and plain") flies calm air only: its
         # online learning costs several plain flights, and the claims judge the network alone.
-        jobs = []
+        tables = []
+        summaries: dict[str, Any] = {}
         for c in CAMPAIGN_CONDITIONS:
             calm = c.name == "calm"
             chosen = flyers if calm else [f for f in flyers if f.label != "rmnc_mimetic"]
             runs = b.calm_runs if calm else b.perturbed_runs
-            jobs += plan([(c, runs)], chosen, self.s.scenario, self.out / "campaign")
-        rows = self.fly("campaign", jobs)
+            t = fly_condition(c, chosen, runs, self.s.scenario, self.out / "campaign" / c.name,
+                              workers=self.s.workers, scheduler=self.s.scheduler, quiet=self.s.quiet)  # fmt: skip
+            summaries[c.name] = t.attrs.get("summary", {})
+            t.attrs = {}
+            tables.append(t)
+        rows = pd.concat(tables, ignore_index=True)
         path = self.out / "campaign_rows.csv"
         tmp = path.with_name(path.name + ".partial")
         rows.to_csv(tmp, index=False)
         tmp.replace(path)
-        return {"rows": str(path), "flights": len(jobs),
-                "failed": int(rows["end_reason"].astype(str).str.startswith("run failed").sum())}  # fmt: skip
+        spath = self.out / "campaign_summaries.json"
+        from coordland.montecarlo.campaign import clean_json
+
+        _atomic_json(spath, clean_json(summaries))
+        failed = int((~rows["process_ok"].astype(bool)).groupby([rows["condition"], rows["controller"], rows["run"]]).any().sum())  # fmt: skip
+        return {"rows": str(path), "summaries": str(spath), "flights": int(rows.groupby(["condition", "controller", "run"]).ngroups),
+                "failed": failed}  # fmt: skip
 
     def report(self, results: dict[str, dict[str, Any]]) -> dict[str, Any]:
         from coordland.reproduce.build import build_report
@@ -274,18 +311,20 @@ def projection(
     s_per_eval = workers / (sum(rates) / len(rates))
     paper = BUDGETS["paper"]
     waves_tune = 2 * PAPER_GENERATIONS * math.ceil(PAPER_POP / cluster)
-    flights = paper.teacher_flights + len(CONTROLLERS) * (
-        paper.calm_runs + 2 * paper.perturbed_runs
+    teacher = paper.teacher_flights + paper.ood_flights
+    screens = (2 * paper.screen_candidates + 1) * paper.screen_runs  # at most
+    campaign = (
+        len(CONTROLLERS) * paper.calm_runs + 2 * (len(CONTROLLERS) - 1) * paper.perturbed_runs
     )
-    waves_flights = math.ceil(paper.teacher_flights / cluster) + math.ceil(
-        (flights - paper.teacher_flights) / cluster
-    )
+    flights = teacher + screens + campaign
+    waves_flights = (math.ceil(teacher / cluster) + (2 * paper.screen_candidates + 1)
+                     * math.ceil(paper.screen_runs / cluster) + math.ceil(campaign / cluster))  # fmt: skip
     train_s = float(results.get("train", {}).get("train_wall_s", 0.0)) * paper.train_epochs / max(
         1, int(results.get("train", {}).get("epochs_run", 1)))  # fmt: skip
     seconds = (waves_tune + waves_flights) * s_per_eval + train_s
     return {"workers": cluster, "s_per_eval": s_per_eval, "hours": seconds / 3600.0,
             "explain": f"2 × 1000 generations × {math.ceil(PAPER_POP / cluster)} waves of up to {cluster} "
-                       f"evaluations, {flights} teacher and campaign flights in {waves_flights} waves, "
+                       f"evaluations, {flights} teacher, screen (at most) and campaign flights in {waves_flights} waves, "
                        f"training ≈ {train_s:.0f} s; one evaluation per worker at a time, as fast as "
                        f"one core here, no cache hits, no scheduling overhead"}  # fmt: skip
 

@@ -10,13 +10,14 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 import pandas as pd
 
 from coordland.reproduce.claims import Verdict
-from coordland.reproduce.departures import CLAIM_DEPARTURES, DEPARTURES
-from coordland.reproduce.stats import paired_diff
+from coordland.reproduce.departures import CLAIM_DEPARTURES, default_departures
+from coordland.reproduce.stats import mean_ci, share_ci
 
 UNDEFINED_G = (
     1.0e5  # a constraint value at or above this is an undefined metric (metrics' undefined_g)
@@ -42,6 +43,7 @@ class ReportInputs:
     table2: Sequence[tuple[str, float, str]]  # (constraint, limit, unit)
     projection: Mapping[str, float] = field(default_factory=dict)
     notes: Sequence[str] = ()
+    departures: Mapping[str, str] = field(default_factory=dict)  # default: the shipped files'
 
 
 def fmt(x: object) -> str:
@@ -126,21 +128,25 @@ def table2_table(rows: pd.DataFrame, controllers: Sequence[str], limits: Sequenc
 
 
 def _ci_text(values: np.ndarray) -> str:
-    v = np.asarray(values, dtype=float)
-    v = v[np.isfinite(v)]
-    if v.size == 0:
+    mean, lo, hi = mean_ci(np.asarray(values, dtype=float))
+    if not math.isfinite(mean):
         return "–"
-    p = paired_diff(v, np.zeros_like(v))
-    if p.n > 1 and p.lo != p.hi:
-        return f"{fmt(p.diff)} [{fmt(p.lo)}, {fmt(p.hi)}]"
-    return fmt(p.diff)
+    if math.isfinite(lo) and lo != hi:
+        return f"{fmt(mean)} [{fmt(lo)}, {fmt(hi)}]"
+    return fmt(mean)
+
+
+def _share_text(landed: pd.Series) -> str:
+    k, n = int(landed.astype(bool).sum()), int(len(landed))
+    p, lo, hi = share_ci(k, n)
+    return f"{k}/{n} = {fmt(100 * p)} % [{fmt(100 * lo)}, {fmt(100 * hi)}]" if n else "–"
 
 
 def campaign_table(
     rows: pd.DataFrame, controllers: Sequence[str], conditions: Sequence[str]
 ) -> list[str]:
     lines = [
-        "| condition | controller | runs | landed inside the criteria (share of vehicles, 95 % interval) | sink (ft/s) | past threshold (m) | a3 peak abs(nz − 1) (g) | a3 J2 (deg² s) | team J1 (deg² s) | pitch-rate oscillation (deg/s) | touchdown spread (s) |",
+        "| condition | controller | runs | landed inside the criteria (vehicles, Wilson 95 %) | sink (ft/s) | past threshold (m) | a3 peak abs(nz − 1) (g) | a3 J2 (deg² s) | team J1 (deg² s) | pitch-rate oscillation (deg/s) | touchdown spread (s) |",
         "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for cond in conditions:
@@ -149,7 +155,6 @@ def campaign_table(
             if sel.empty:
                 continue
             runs = sel["run"].nunique()
-            landed = sel.groupby("run")["landed"].apply(lambda s: s.astype(bool).mean()).to_numpy()
             num = {k: pd.to_numeric(sel[k], errors="coerce") if k in sel else pd.Series(dtype=float)
                    for k in ("sink_rate_fps", "touchdown_x_m", "j1_deg2s", "q_osc_dps", "touchdown_spread_s")}  # fmt: skip
             a3 = sel[sel["vehicle"] == "a3"]
@@ -158,11 +163,63 @@ def campaign_table(
             team_j1 = sel.assign(v=num["j1_deg2s"]).groupby("run")["v"].sum(min_count=1)
             spread = sel.assign(v=num["touchdown_spread_s"]).groupby("run")["v"].first()
             lines.append(
-                f"| {cond} | {c} | {runs} | {_ci_text(landed)} | {_ci_text(num['sink_rate_fps'].to_numpy())} | "
+                f"| {cond} | {c} | {runs} | {_share_text(sel['landed'])} | {_ci_text(num['sink_rate_fps'].to_numpy())} | "
                 f"{_ci_text(num['touchdown_x_m'].to_numpy())} | {_ci_text(nz.to_numpy())} | {_ci_text(j2.to_numpy())} | "
                 f"{_ci_text(team_j1.to_numpy())} | {_ci_text(num['q_osc_dps'].to_numpy())} | {_ci_text(spread.to_numpy())} |"
             )
     return lines
+
+
+def _err_text(e: Mapping[str, object]) -> str:
+    rms = e.get("rms_deg") or [math.nan, math.nan]
+    frac = e.get("rms_frac") or [math.nan, math.nan]
+    mx = e.get("max_abs_deg") or [math.nan, math.nan]
+    return (f"{e.get('n_samples', 0)} samples, RMS error δT {fmt(rms[0])} deg ({fmt(100 * frac[0])} % of "  # type: ignore[index]
+            f"range, largest {fmt(mx[0])}), δe {fmt(rms[1])} deg ({fmt(100 * frac[1])} %, largest {fmt(mx[1])})")  # type: ignore[index]  # fmt: skip
+
+
+def _one_screen(r: Mapping[str, object], passed: bool) -> str:
+    if not r:
+        return "not run."
+    return f"{'**passed**' if passed else '**failed**'} ({r.get('why', '')})."
+
+
+def screen_text(screened: Sequence[Mapping[str, object]], passed: bool) -> str:
+    """One sentence: each candidate screened and its outcome."""
+    if not screened:
+        return "Robustness screen: not run (no feasible member)."
+    parts = [f"member {s.get('member')} (J1 + J2 {fmt(float(s.get('J1', math.nan)) + float(s.get('J2', math.nan)))}): "  # type: ignore[arg-type]
+             f"{'passed' if s.get('passed') else 'failed'}, {s.get('why', '')}" for s in screened]  # fmt: skip
+    verdict = "the first to pass is the one flown and shippable" if passed else (
+        "none passed: the lowest-J1 + J2 member is flown, not shippable")  # fmt: skip
+    return "Robustness screen, lowest J1 + J2 first: " + "; ".join(parts) + f" — {verdict}."
+
+
+def shipping_text(
+    tuning: Mapping[str, Mapping[str, object]], training: Mapping[str, object]
+) -> str:
+    """Which outputs passed the screen (may become the defaults in controllers/data/)."""
+    ok = [f"`{c}_tuned.json`" for c in ("fuzzy", "smc") if tuning.get(c, {}).get("screen_passed")]
+    bad = [
+        f"`{c}_tuned.json`"
+        for c in ("fuzzy", "smc")
+        if c in tuning and not tuning[c].get("screen_passed")
+    ]
+    if training:
+        (
+            ok
+            if training.get("screen_passed") and tuning.get("fuzzy", {}).get("screen_passed")
+            else bad
+        ).append("`rmnc.json`")
+    text = ""
+    if ok:
+        text += f"{', '.join(ok)} passed the robustness screen: fit to ship as defaults. "
+    if bad:
+        text += (
+            f"{', '.join(bad)} did not pass it (or, for the network, its teacher did not): "
+            "not to be shipped."
+        )
+    return text.strip() or "nothing was tuned."  # fmt: skip
 
 
 FIGURE_TITLES = (
@@ -196,8 +253,11 @@ def write_report(inputs: ReportInputs, path: Path) -> Path:
         f"NSGA-II: population {b['tune_pop']} × {b['tune_generations']} generations = {evals} "
         f"evaluations per tuned controller, against the paper's 70 × 1000 = {paper_evals} "
         f"(Table 3): {100 * evals / paper_evals:.3g} % of it. Teacher flights {b['teacher_flights']} "
-        f"({b['teacher_holdout']} held out whole), at most {b['train_epochs']} Levenberg–Marquardt "
-        f"epochs, {b['train_hidden']} rough neurons; Monte Carlo {b['calm_runs']} calm run(s) and "
+        f"(one calm, the others in light turbulence; vehicle a2 of each held out whole) and "
+        f"{b['ood_flights']} in moderate turbulence (never trained on), at most {b['train_epochs']} "
+        f"Levenberg–Marquardt epochs, {b['train_hidden']} rough neurons; robustness screen "
+        f"{b['screen_runs']} run(s) per candidate, at most {b['screen_candidates']} candidate(s) per "
+        f"tuned controller; Monte Carlo {b['calm_runs']} calm run(s) and "
         f"{b['perturbed_runs']} runs per perturbed condition for each controller.",
         "",
         "The machine is shared: the 1-min load average when each stage ended says how busy it was "
@@ -237,21 +297,26 @@ def write_report(inputs: ReportInputs, path: Path) -> Path:
         lines.append(
             f"- **{ctrl}** tuned: {t.get('evaluations')} distinct evaluations over {t.get('generations')} "
             f"generations ({fmt(t.get('eval_per_s'))} evaluations/s); front of {t.get('front_size')}; "
-            f"chosen member J1 {fmt(t.get('j1'))}, J2 {fmt(t.get('j2'))} deg² s, {state}; "
-            f"untuned J1 {fmt(t.get('untuned_j1'))}, J2 {fmt(t.get('untuned_j2'))}."
+            f"flown: member {t.get('member')}, J1 {fmt(t.get('j1'))}, J2 {fmt(t.get('j2'))} deg² s, {state}; "
+            f"untuned J1 {fmt(t.get('untuned_j1'))}, J2 {fmt(t.get('untuned_j2'))}. "
+            + screen_text(t.get("screened") or [], bool(t.get("screen_passed")))  # type: ignore[arg-type]
         )
     tr = inputs.training
     if tr:
-        rms = tr.get("holdout_flights_rms_deg") or [math.nan, math.nan]
-        frac = tr.get("holdout_flights_rms_frac") or [math.nan, math.nan]
+        ind = cast(Mapping[str, object], tr.get("in_distribution") or {})
+        ood = cast(Mapping[str, object], tr.get("out_of_distribution") or {})
         lines.append(
-            f"- **R-MNC** trained on {tr.get('n_train_samples')} samples of "
+            f"- **R-MNC** trained (as `coordland train` trains: inputs clipped to the teacher's input "
+            f"box, scaled by its half-width) on {tr.get('n_train_samples')} samples of "
             f"{len(tr.get('train_flights') or [])} teacher flights, {tr.get('epochs_run')} epochs "  # type: ignore[arg-type]
-            f"(kept epoch {tr.get('best_epoch')}, stop: {tr.get('stop_reason')}); on the "
-            f"{len(tr.get('holdout_flights') or [])} held-out flights ({tr.get('n_holdout_samples')} samples) "  # type: ignore[arg-type]
-            f"RMS error δT {fmt(rms[0])} deg ({fmt(100 * frac[0])} % of range), δe {fmt(rms[1])} deg "  # type: ignore[index]
-            f"({fmt(100 * frac[1])} % of range)."  # type: ignore[index]
+            f"(kept epoch {tr.get('best_epoch')}, stop: {tr.get('stop_reason')}). "
+            f"In distribution (vehicle {tr.get('holdout_vehicle')}'s whole flights, held out; they also "
+            f"decided early stopping): {_err_text(ind)}. Out of distribution "
+            f"({len(tr.get('ood_flights') or [])} flight(s) in moderate turbulence, never trained on): "  # type: ignore[arg-type]
+            f"{_err_text(ood)}. Robustness screen: "
+            + _one_screen(tr.get("screen") or {}, bool(tr.get("screen_passed")))  # type: ignore[arg-type]
         )
+    lines += ["", "**Shipped?** " + shipping_text(inputs.tuning, inputs.training)]
     lines += [
         "",
         "## Claims",
@@ -264,8 +329,9 @@ def write_report(inputs: ReportInputs, path: Path) -> Path:
     lines += [
         "",
         "**Rules** (fixed before any run). Each comparison pairs the two controllers' values on the "
-        "same draws (run k of a condition). It *holds* when the 95 % t-interval of the mean "
-        "difference A − B lies wholly above zero and the difference is at least 5 % of the larger "
+        "same draws (run k of a condition). It *holds* when the 95 % interval of the mean "
+        "difference A − B (percentile bootstrap over runs, 2000 resamples, seeded: "
+        "coordland/metrics/campaign.py) lies wholly above zero and the difference is at least 5 % of the larger "
         "mean; *reversed* when it lies wholly below zero with the same 5 %; *unclear* otherwise "
         "(also when there are no paired runs). With one run, or no spread, the interval is the "
         "difference itself. A claim is **reproduced** when all its comparisons hold, **refuted** "
@@ -285,16 +351,19 @@ def write_report(inputs: ReportInputs, path: Path) -> Path:
         lines.append(f"- **{name}**: {desc}")
     lines += [
         "",
-        "Run k of a condition draws its steady wind speed and direction from "
-        "`SeedSequence(seed, spawn_key=(k,))` and seeds JSBSim's turbulence with the run's seed "
-        "(the single-controller draws of `coordland mc`, kept as `coordland.montecarlo.legacy`); "
-        "every controller flies the same draws. The fault is JSBSim's own actuator malfunction, "
-        "set on every vehicle after trim. The per-vehicle dispersions of the campaign API "
-        "(mass, CG, initial state, sensors, data link; docs/montecarlo.md) are not used here.",
+        "Each condition is one Monte Carlo campaign (`coordland.montecarlo.run_campaign`, "
+        "docs/montecarlo.md): run k draws its steady wind and its turbulence seed from "
+        "`SeedSequence(seed, spawn_key=(k, ...))`, so every controller flies the same draws "
+        "(paired). The fault is the campaign's `tvc_stuck` (JSBSim's own actuator malfunction) "
+        "on every vehicle from t = 0 s. The per-vehicle dispersions of the campaign API (mass, "
+        "CG, initial state, sensors, data link) are not used here. Each campaign's own summary "
+        "(Wilson and bootstrap intervals, paired differences) is in `campaign_summaries.json`.",
     ]
     lines += [
         "",
-        "Means over runs (team values) or over vehicles and runs, with 95 % t-intervals where the runs differ.",
+        "Means over runs (team values) or over vehicles and runs, with 95 % percentile-bootstrap "
+        "intervals where the values differ; landed shares with the Wilson interval. With 5 runs "
+        "the bootstrap interval is narrower than it should be: read it as a rough guide.",
         "",
     ]
     lines += campaign_table(inputs.rows, inputs.controllers, list(inputs.conditions))
@@ -312,17 +381,19 @@ def write_report(inputs: ReportInputs, path: Path) -> Path:
         "```",
         "",
         "In the output directory: `report.md` and the figures; `fuzzy_tuned.json` and "
-        "`smc_tuned.json` (the chosen members, `coordland run --params`), `rmnc.json` (the trained "
-        "network, `coordland run --controller rmnc --weights`); `tune_fuzzy/`, `tune_smc/` (the "
-        "`coordland tune` runs: `front.csv`, `cache.jsonl`, ...); `teacher/` (the training flights); "
-        "`campaign/CONDITION/CONTROLLER/run_KKKK.mcap` and `campaign_rows.csv` (one row per vehicle "
-        "and flight, everything the tables and claims are computed from); `stages/` (one file per "
-        "finished stage, with its wall time).",
+        "`smc_tuned.json` (the members flown, `coordland run --params`), `rmnc.json` (the trained "
+        "network, `coordland run --controller rmnc --weights rmnc.json --params fuzzy_tuned.json`); "
+        "`tune_fuzzy/`, `tune_smc/` (the `coordland tune` runs: `front.csv`, `cache.jsonl`, the "
+        "screened `candidate_NNN.json`); `screen/` (the screens' campaigns); `teacher/` (the "
+        "training flights, one campaign per condition); `campaign/CONDITION/` (one campaign each: "
+        "`runs/CONTROLLER/mc_KKKK.mcap`, `mc_runs.csv`, `mc_summary.json`) and "
+        "`campaign_rows.csv` (one row per vehicle and flight, everything the tables and claims are "
+        "computed from); `stages/` (one file per finished stage, with its wall time).",
         "",
         "## Departures from the paper",
         "",
     ]
-    for key, text in DEPARTURES.items():
+    for key, text in (inputs.departures or default_departures()).items():
         lines.append(f"- **{key}**. {text}")
     if inputs.notes:
         lines += ["", "## Notes", ""] + [f"- {n}" for n in inputs.notes]

@@ -1,4 +1,9 @@
-"""Paired comparisons: per-run values of two controllers on the same draws, and their interval."""
+"""Paired comparisons: per-run values of two controllers on the same draws, and their interval.
+
+The interval of a mean paired difference is the campaign statistics' (coordland/metrics/
+campaign.py): a 95 % percentile bootstrap over runs, ``BOOTSTRAP_SAMPLES`` resamples, from a
+seeded generator (reproducible); a share of vehicles gets the Wilson score interval.
+"""
 
 from __future__ import annotations
 
@@ -6,13 +11,15 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import stats
+
+from coordland.metrics.campaign import bootstrap_ci, wilson
 
 HOLDS, REVERSED, UNCLEAR = "holds", "reversed", "unclear"
 #: A difference smaller than this fraction of the larger of the two means is "no practical
 #: difference" (pre-declared; docs/reproduction.md).
 REL_TOL = 0.05
 CONFIDENCE = 0.95
+SEED = 2  # root of the bootstrap generator (the campaigns' seed)
 
 
 @dataclass(frozen=True, slots=True)
@@ -25,23 +32,41 @@ class PairedDiff:
     hi: float
 
 
-def paired_diff(a: np.ndarray, b: np.ndarray) -> PairedDiff:
-    """Mean difference a - b over the pairs where both are finite, with its t interval."""
+def _mean_rows(a: np.ndarray) -> np.ndarray:
+    with np.errstate(all="ignore"):
+        return np.nanmean(a, axis=1)
+
+
+def mean_ci(values: np.ndarray, seed: int = SEED) -> tuple[float, float, float]:
+    """(mean, lo, hi) of the finite ``values`` (one per run): the bootstrap interval; a point
+    when there is one value or no spread; NaNs when there is none."""
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v)]
+    if v.size == 0:
+        return (math.nan, math.nan, math.nan)
+    mean = float(np.mean(v))
+    if v.size < 2 or float(np.ptp(v)) == 0.0:
+        return (mean, mean, mean)
+    lo, hi = bootstrap_ci(v.reshape(-1, 1), _mean_rows, np.random.default_rng(seed))
+    return (mean, lo, hi)
+
+
+def paired_diff(a: np.ndarray, b: np.ndarray, seed: int = SEED) -> PairedDiff:
+    """Mean difference a - b over the pairs where both are finite, with its bootstrap interval."""
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
     ok = np.isfinite(a) & np.isfinite(b)
     a, b = a[ok], b[ok]
     n = int(a.size)
     if n == 0:
         return PairedDiff(0, math.nan, math.nan, math.nan, math.nan, math.nan)
-    d = a - b
-    mean = float(np.mean(d))
-    sd = float(np.std(d, ddof=1)) if n > 1 else 0.0
-    half = (
-        float(stats.t.ppf(0.5 + CONFIDENCE / 2, n - 1)) * sd / math.sqrt(n)
-        if n > 1 and sd > 0
-        else 0.0
-    )
-    return PairedDiff(n, float(np.mean(a)), float(np.mean(b)), mean, mean - half, mean + half)
+    mean, lo, hi = mean_ci(a - b, seed)
+    return PairedDiff(n, float(np.mean(a)), float(np.mean(b)), mean, lo, hi)
+
+
+def share_ci(k: int, n: int) -> tuple[float, float, float]:
+    """(k / n, Wilson lo, hi) of a share of vehicles."""
+    lo, hi = wilson(k, n)
+    return (k / n if n else math.nan, lo, hi)
 
 
 def outcome(p: PairedDiff, rel_tol: float = REL_TOL, scale: float | None = None) -> str:

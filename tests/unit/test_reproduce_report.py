@@ -49,9 +49,16 @@ def inputs(rows: pd.DataFrame) -> ReportInputs:
         budget=BUDGETS["smoke"].to_dict(), command="coordland reproduce --budget smoke", workers=2,
         scheduler=None, stage_walls={"tune_fuzzy": 61.0, "train": 3700.0}, stage_loads={"train": 7.5}, resumed=["train"],
         tuning={"fuzzy": {"evaluations": 8, "generations": 2, "eval_per_s": 0.1, "front_size": 3,
-                          "j1": 1.0, "j2": 2.0, "feasible": True, "untuned_j1": 3.0, "untuned_j2": 4.0}},
-        training={"holdout_flights_rms_deg": [0.1, 0.2], "holdout_flights_rms_frac": [0.01, 0.02],
-                  "train_flights": ["a", "b"], "holdout_flights": ["c"]},
+                          "j1": 1.0, "j2": 2.0, "feasible": True, "untuned_j1": 3.0, "untuned_j2": 4.0,
+                          "member": 2, "screen_passed": False,
+                          "screened": [{"member": 2, "J1": 1.0, "J2": 2.0, "passed": False,
+                                        "why": "5/6 vehicles inside the criteria"}]}},
+        training={"in_distribution": {"n_samples": 10, "rms_deg": [0.1, 0.2], "rms_frac": [0.01, 0.02],
+                                      "max_abs_deg": [0.5, 0.6]},
+                  "out_of_distribution": {"n_samples": 5, "rms_deg": [0.3, 0.4], "rms_frac": [0.03, 0.04],
+                                          "max_abs_deg": [0.9, 1.1]},
+                  "train_flights": ["a", "b"], "ood_flights": ["c"], "holdout_vehicle": "a2",
+                  "screen_passed": True, "screen": {"why": "6/6 vehicles inside the criteria"}},
         rows=rows, controllers=CONTROLLERS, conditions={"calm": "calm air", "turbulence": "t", "tvc_stuck": "f"},
         verdicts=evaluate_claims(rows), figures={k: f"{k}.png" for k, _ in FIGURE_TITLES},
         table2=table2_rows(), projection={"workers": 64, "s_per_eval": 7.0, "hours": 4.2, "explain": "x"},
@@ -80,6 +87,12 @@ def test_report_has_every_claim_row_figure_and_constraint(tmp_path):
     assert all(ln.count(" | ") == 5 for ln in claims)  # no bare | inside a cell
     assert "0.0114 %" in text  # 8 of the paper's 70 000 evaluations
     assert "D3" in text and "Augmentation" in text
+    # the held-out and the never-trained-on errors are both reported
+    assert "In distribution (vehicle a2's whole flights" in text and "δT 0.3 deg (3 % of" in text
+    # a member that failed its screen is flown but named unfit to ship; the network whose
+    # teacher failed is not shippable either, even though it passed its own screen
+    assert "member 2 (J1 + J2 3): failed, 5/6 vehicles inside the criteria" in text
+    assert "`fuzzy_tuned.json`, `rmnc.json` did not pass it" in text
 
 
 def test_report_table2_value_is_the_worst_vehicle(tmp_path):
@@ -125,8 +138,10 @@ def test_budgets_are_checked_and_ordered():
     )
     with pytest.raises(InputError, match="valid: smoke, default, paper"):
         budget("huge")
-    with pytest.raises(InputError, match="teacher_holdout"):
-        Budget("x", 4, 2, 2, 2, 10, 4, 1, 1)
+    with pytest.raises(InputError, match="screen_runs must be >= 1"):
+        Budget("x", 4, 2, 2, 1, 10, 4, 1, 1, 0, 1)
+    with pytest.raises(InputError, match="tune_pop must be >= 4"):
+        Budget("x", 3, 2, 2, 1, 10, 4, 1, 1, 1, 1)
 
 
 def settings(out: Path, resume: bool = False, name: str = "smoke") -> Settings:
