@@ -11,7 +11,7 @@ deciding comparisons hold, **refuted** when any is reversed, **inconclusive** ot
   calm and turbulence.
 * (c) the 2400-ft agent's J2 is higher under the R-MNC, calm and turbulence.
 * (d) mean |γ| over the airborne flight (team mean) is higher under the R-MNC, calm and turbulence.
-* (e) in each perturbed condition (turbulence, actuator fault) the R-MNC lands a larger share of
+* (e) in each perturbed condition (turbulence, a2's elevator stuck) the R-MNC lands a larger share of
   the team inside the criteria; when that comparison is unclear (e.g. both land everything),
   the condition is decided by the degradation from calm of the RMS altitude-tracking error,
   which must be larger under SMC.
@@ -125,7 +125,7 @@ def _where(comparisons: Sequence[Comparison]) -> str:
 
 
 FIGURE_CONDITIONS = ("calm", "turbulence")
-PERTURBED_CONDITIONS = ("turbulence", "tvc_stuck")
+PERTURBED_CONDITIONS = ("turbulence", "elevator_stuck")
 
 
 def evaluate_claims(rows: pd.DataFrame, rmnc: str = RMNC, smc: str = SMC) -> list[Verdict]:

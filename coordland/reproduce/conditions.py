@@ -11,10 +11,12 @@ Turbulence levels: JSBSim's FGWinds documentation (src/models/atmosphere/FGWinds
 values (cf. figures 7 and 9 from the milspec)"): light = severity 3 with 15 kt at 20 ft AGL,
 moderate = severity 4 with 30 kt, severe = severity 6 with 45 kt (MIL-F-8785C).
 
-The actuator fault: the campaign's ``tvc_stuck`` fault (JSBSim's own actuator malfunction
-``fcs/tvc/actuator/malfunction/fail_stuck``) on every vehicle at t = 0 s, the first controller
-step after trim: every nozzle stays where trim left it for the whole approach and the elevator
-alone must fly the pitch axis.
+The actuator fault: the campaign's ``elevator_stuck`` fault (JSBSim's own actuator malfunction
+``fcs/elevator/actuator/malfunction/fail_stuck``) on a2 at t = 60 s (docs/montecarlo.md's
+example): a2's elevator holds where it was and the TVC nozzle alone can move its pitch axis.
+(A first smoke run stuck every TVC nozzle at trim from t = 0 s instead: trim leaves the nozzle
+at 0 deg, so that case flew like calm air for every controller, J2 = 0, and could not tell the
+controllers apart; it was replaced before any default-budget verdict was read.)
 
 The robustness screen of a tuned member (tuning_stage.py) is issue 8's turbulence acceptance
 check: steady wind uniform in 0-15 kt from any direction, Milspec severity 3 (light).
@@ -60,16 +62,17 @@ TURBULENCE = Condition(
     seed=2,
     dispersions={**_wind(10.0), **_turbulence(MODERATE_SEVERITY, MODERATE_WIND_KTS)},
 )
-TVC_FAULT = Condition(
-    "tvc_stuck",
-    "actuator fault: every vehicle's TVC nozzle stuck where trim left it from t = 0 s "
-    "(campaign fault tvc_stuck: fcs/tvc/actuator/malfunction/fail_stuck) and a steady wind "
-    "uniform in 0-10 kt",
+FAULT_VEHICLE, FAULT_T_S = "a2", 60.0
+ELEVATOR_FAULT = Condition(
+    "elevator_stuck",
+    f"actuator fault: {FAULT_VEHICLE}'s elevator stuck where it is at t = {FAULT_T_S:g} s "
+    "(campaign fault elevator_stuck: fcs/elevator/actuator/malfunction/fail_stuck; only the "
+    "TVC nozzle can then move its pitch axis) and a steady wind uniform in 0-10 kt",
     seed=2,
     dispersions=_wind(10.0),
-    faults=tuple(FaultSpec("tvc_stuck", v, Distribution.fixed(0.0)) for v in VEHICLES),
+    faults=(FaultSpec("elevator_stuck", FAULT_VEHICLE, Distribution.fixed(FAULT_T_S)),),
 )
-CAMPAIGN_CONDITIONS: tuple[Condition, ...] = (CALM, TURBULENCE, TVC_FAULT)
+CAMPAIGN_CONDITIONS: tuple[Condition, ...] = (CALM, TURBULENCE, ELEVATOR_FAULT)
 
 #: The teacher's training flights: one calm flight, the others in light turbulence.
 TEACHER_CALM = Condition("teacher_calm", "calm air", seed=2)

@@ -116,7 +116,7 @@ def departures(fuzzy: Path | None = None, smc: Path | None = None) -> dict[str, 
         'a centred 2-s moving average, start to flare) of q and of h; (b) "load factor lower" is '
         'the peak airborne |n_z − 1| of a3; (d) "γ lower" is a lower mean |γ| over the airborne '
         'flight; (e) "adaptability" is the share landed inside the criteria under moderate '
-        "turbulence and under stuck TVC nozzles, else the rise of the altitude-tracking error from "
+        "turbulence and with a2's elevator stuck, else the rise of the altitude-tracking error from "
         "calm. The conditions are this project's (the paper names none).",
         "D10": "Fuzzy teacher (docs/fuzzy.md). Seven Gaussian sets per input; the TVC rule base "
         "holds Table 1's ten rules verbatim and completes the rest by index sums; the elevator "

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -90,6 +91,8 @@ def fly_condition(
 
     spec = campaign_spec(condition, flyers, runs, scenario)
     resume = (out_dir / "campaign.json").exists()
+    if not resume and out_dir.exists():  # killed before its campaign.json: nothing complete in it
+        shutil.rmtree(out_dir)
     result = run_campaign(spec, out_dir, workers=workers, scheduler=scheduler, resume=resume,
                           progress=not quiet)  # fmt: skip
     table = pd.read_csv(result.csv_path)

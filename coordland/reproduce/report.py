@@ -354,8 +354,8 @@ def write_report(inputs: ReportInputs, path: Path) -> Path:
         "Each condition is one Monte Carlo campaign (`coordland.montecarlo.run_campaign`, "
         "docs/montecarlo.md): run k draws its steady wind and its turbulence seed from "
         "`SeedSequence(seed, spawn_key=(k, ...))`, so every controller flies the same draws "
-        "(paired). The fault is the campaign's `tvc_stuck` (JSBSim's own actuator malfunction) "
-        "on every vehicle from t = 0 s. The per-vehicle dispersions of the campaign API (mass, "
+        "(paired). The fault is the campaign's `elevator_stuck` (JSBSim's own actuator "
+        "malfunction) on a2 at t = 60 s. The per-vehicle dispersions of the campaign API (mass, "
         "CG, initial state, sensors, data link) are not used here. Each campaign's own summary "
         "(Wilson and bootstrap intervals, paired differences) is in `campaign_summaries.json`.",
     ]

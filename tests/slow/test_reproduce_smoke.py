@@ -1,9 +1,11 @@
-"""`coordland reproduce --budget smoke` end to end (about 10 minutes on 2 quiet cores).
+"""`coordland reproduce --budget smoke` end to end (must stay within 15 minutes on this
+2-core machine; measured in docs/reproduction.md).
 
 The acceptance check of issue 10: the report exists, every figure it links to exists as a
 non-empty PNG, the claims table has a verdict for each of (a)-(e), the Table 2 table has a row
-per constraint; then `--resume` on the finished directory redoes nothing and a second run
-without it is refused (exit 2, nothing overwritten).
+per constraint, the network's in- and out-of-distribution errors and the shipping verdict are
+stated; then `--resume` on the finished directory redoes nothing and a second run without it is
+refused (exit 2, nothing overwritten).
 """
 
 from __future__ import annotations
@@ -46,6 +48,10 @@ def test_smoke_reproduction_writes_a_complete_report(tmp_path: Path) -> None:
     for name, _, _ in table2_rows():
         assert re.search(rf"^\| {name} \| ", text, re.M), name
     assert "not drawn" not in text
+    assert "In distribution (vehicle a2's whole flights" in text and "Out of distribution" in text
+    assert "**Shipped?**" in text
+    for name in ("calm", "turbulence", "elevator_stuck"):  # one campaign directory per condition
+        assert (out / "campaign" / name / "mc_summary.json").is_file(), name
 
     stamp = report.stat().st_mtime_ns
     t0 = time.monotonic()

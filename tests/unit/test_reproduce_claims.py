@@ -54,7 +54,7 @@ def campaign(
 ) -> pd.DataFrame:
     """R-MNC values ~1 (+ noise), SMC = R-MNC + shift (per metric) on the same draws."""
     values = {}
-    for cond in ("calm", "turbulence", "tvc_stuck"):
+    for cond in ("calm", "turbulence", "elevator_stuck"):
         runs = 1 if cond == "calm" else n
         base = {m: 1.0 + noise * rng.standard_normal(runs) for m in METRICS}
         values[(cond, "rmnc")] = base
@@ -124,7 +124,7 @@ def test_adaptability_is_decided_by_landings_first():
     rows = campaign(rng, {"h_track_rms_ft": -0.5})  # SMC tracks better ...
     n = 8
     landed_rmnc, landed_smc = np.ones(n, bool), np.zeros(n, bool)  # ... but never lands
-    for cond in ("turbulence", "tvc_stuck"):
+    for cond in ("turbulence", "elevator_stuck"):
         rows.loc[(rows.condition == cond) & (rows.controller == "smc_tuned"), "landed"] = False
         rows.loc[(rows.condition == cond) & (rows.controller == "rmnc"), "landed"] = True
     assert landed_rmnc.all() and not landed_smc.any()

@@ -24,7 +24,7 @@ pytestmark = pytest.mark.unit
 
 def synthetic_rows(rng: np.random.Generator) -> pd.DataFrame:
     out = []
-    for cond, runs in (("calm", 1), ("turbulence", 4), ("tvc_stuck", 4)):
+    for cond, runs in (("calm", 1), ("turbulence", 4), ("elevator_stuck", 4)):
         for k in range(runs):
             for c in CONTROLLERS:
                 for v in ("a1", "a2", "a3"):
@@ -59,7 +59,7 @@ def inputs(rows: pd.DataFrame) -> ReportInputs:
                                           "max_abs_deg": [0.9, 1.1]},
                   "train_flights": ["a", "b"], "ood_flights": ["c"], "holdout_vehicle": "a2",
                   "screen_passed": True, "screen": {"why": "6/6 vehicles inside the criteria"}},
-        rows=rows, controllers=CONTROLLERS, conditions={"calm": "calm air", "turbulence": "t", "tvc_stuck": "f"},
+        rows=rows, controllers=CONTROLLERS, conditions={"calm": "calm air", "turbulence": "t", "elevator_stuck": "f"},
         verdicts=evaluate_claims(rows), figures={k: f"{k}.png" for k, _ in FIGURE_TITLES},
         table2=table2_rows(), projection={"workers": 64, "s_per_eval": 7.0, "hours": 4.2, "explain": "x"},
     )  # fmt: skip

@@ -19,10 +19,10 @@ from coordland.controllers.smc.controller import SmcParams, load_smc_params
 from coordland.montecarlo import draw_run
 from coordland.reproduce.conditions import (
     CAMPAIGN_CONDITIONS,
+    ELEVATOR_FAULT,
     SCREEN,
     TEACHER,
     TEACHER_OOD,
-    TVC_FAULT,
 )
 from coordland.reproduce.flights import Flyer, campaign_spec
 from coordland.reproduce.screen import SPREAD_MAX_S, judge
@@ -132,8 +132,7 @@ def test_conditions_are_valid_campaigns_and_paired_across_controllers():
             assert draw_run(spec, k, VEHICLES) == draw_run(alone, k, VEHICLES)
     seeds = {c.name: c.seed for c in (CAMPAIGN_CONDITIONS[1], TEACHER, TEACHER_OOD, SCREEN)}
     assert len(set(seeds.values())) == len(seeds)  # no campaign draw is a training or screen draw
-    assert {f.vehicle for f in TVC_FAULT.faults} == set(VEHICLES)
-    assert all(f.kind == "tvc_stuck" for f in TVC_FAULT.faults)
+    assert [(f.kind, f.vehicle) for f in ELEVATOR_FAULT.faults] == [("elevator_stuck", "a2")]
     s = campaign_spec(SCREEN, flyers, 20, scenario)
     winds = [draw_run(s, k, VEHICLES).values["wind_kts"] for k in range(20)]
     assert 0.0 <= min(winds) and max(winds) <= 15.0
