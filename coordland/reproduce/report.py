@@ -222,6 +222,44 @@ def shipping_text(
     return text.strip() or "nothing was tuned."  # fmt: skip
 
 
+README_NAMES = {
+    "baseline": "baseline (JSBSim autoland)", "fuzzy_tuned": "fuzzy (tuned)",
+    "rmnc": "rmnc (trained on the tuned teacher)", "rmnc_mimetic": "rmnc-mimetic",
+    "smc_tuned": "smc (tuned)",
+}  # fmt: skip
+
+
+def readme_table(
+    rows: pd.DataFrame, controllers: Sequence[str], condition: str = "calm"
+) -> list[str]:
+    """The README's comparison table from run 0 of ``condition``: landed (inside the criteria),
+    mean sink, mean distance past the threshold, mean |cross-track|, touchdown spread, team
+    J1 / J2."""
+    lines = [
+        "| controller | landed | sink (ft/s) | past threshold (m) | off centreline (m) | touchdown spread (s) | J1 / J2 (deg²·s, team) |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
+    ]  # fmt: skip
+    sel0 = rows[(rows["condition"] == condition) & (rows["run"] == 0)]
+    for c in controllers:
+        sel = sel0[sel0["controller"] == c]
+        if sel.empty:
+            continue
+
+        def num(col: str, sel: pd.DataFrame = sel) -> pd.Series:
+            return (
+                pd.to_numeric(sel[col], errors="coerce") if col in sel else pd.Series(dtype=float)
+            )
+
+        landed = f"{int(sel['landed'].astype(bool).sum())}/{len(sel)}"
+        spread = num("touchdown_spread_s").max()
+        j1, j2 = num("j1_deg2s").sum(min_count=1), num("j2_deg2s").sum(min_count=1)
+        cells = [README_NAMES.get(c, c), landed, f"{num('sink_rate_fps').mean():.2f}",
+                 f"{num('touchdown_x_m').mean():.0f}", f"{num('touchdown_y_m').abs().mean():.2f}",
+                 f"{spread:.2f}", f"{j1:.0f} / {j2:.0f}"]  # fmt: skip
+        lines.append("| " + " | ".join(cells) + " |")
+    return lines
+
+
 FIGURE_TITLES = (
     ("fig1", "Fig. 1: membership functions of γ, untuned and tuned"),
     ("fig4", "Fig. 4: training the rough network"),
@@ -346,6 +384,8 @@ def write_report(inputs: ReportInputs, path: Path) -> Path:
         "",
     ]
     lines += table2_table(inputs.rows, inputs.controllers, inputs.table2)
+    lines += ["", "## Calm air, run 0 (the README's comparison table)", ""]
+    lines += readme_table(inputs.rows, inputs.controllers)
     lines += ["", "## Monte Carlo campaign", ""]
     for name, desc in inputs.conditions.items():
         lines.append(f"- **{name}**: {desc}")

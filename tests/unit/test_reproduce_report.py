@@ -16,7 +16,7 @@ from coordland.reproduce.budget import BUDGETS, Budget, budget
 from coordland.reproduce.claims import evaluate_claims
 from coordland.reproduce.measures import oscillation_index, table2_rows
 from coordland.reproduce.pipeline import CONTROLLERS, Settings, prepare
-from coordland.reproduce.report import FIGURE_TITLES, ReportInputs, write_report
+from coordland.reproduce.report import FIGURE_TITLES, ReportInputs, readme_table, write_report
 from coordland.reproduce.tuning_stage import choose
 
 pytestmark = pytest.mark.unit
@@ -190,3 +190,20 @@ def test_table2_rows_are_the_metrics_constraints():
     from coordland.metrics import CONSTRAINT_NAMES
 
     assert tuple(name for name, _, _ in table2_rows()) == tuple(CONSTRAINT_NAMES)
+
+
+def test_readme_table_is_run_0_of_calm_air():
+    rows = synthetic_rows(np.random.default_rng(3))
+    calm = (rows.condition == "calm") & (rows.controller == "smc_tuned")
+    rows.loc[calm, "landed"] = [True, False, True]
+    rows.loc[calm, "sink_rate_fps"] = [1.0, 2.0, 3.0]
+    rows.loc[calm, "touchdown_y_m"] = [-0.3, 0.1, 0.2]
+    rows.loc[calm, "j1_deg2s"] = [100.0, 200.0, 300.0]
+    rows.loc[calm, "j2_deg2s"] = [1.0, 2.0, 3.4]
+    rows.loc[calm, "touchdown_spread_s"] = 0.25
+    rows.loc[rows.condition != "calm", "sink_rate_fps"] = 99.0  # never read
+    line = next(ln for ln in readme_table(rows, CONTROLLERS) if ln.startswith("| smc (tuned) |"))
+    assert (
+        line
+        == "| smc (tuned) | 2/3 | 2.00 | " + line.split(" | ")[3] + " | 0.20 | 0.25 | 600 / 6 |"
+    )
