@@ -22,7 +22,7 @@ def add_reproduce_arguments(parser: argparse.ArgumentParser) -> None:
         "overwritten (default: runs/reproduce)",
     )  # fmt: skip
     parser.add_argument("--budget", default="default", choices=tuple(BUDGETS), metavar="NAME",
-                        help="smoke (about 10 min here), default (under an hour on 2 cores) or "
+                        help="smoke (about 7 min here), default (under an hour on 2 cores) or "
                         "paper (Table 3: 70 x 1000; for a Dask cluster); default: default")  # fmt: skip
     parser.add_argument(
         "--workers", type=positive_int, default=1, help="local processes at once (default: 1)"
