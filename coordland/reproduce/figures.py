@@ -86,7 +86,9 @@ def training(record: Path, error_path: Path, fit_path: Path) -> tuple[Path, Path
         ax.set_ylabel(name)
         ax.grid(True, linewidth=0.3)
     axes[0].legend(fontsize=8)
-    axes[1].set_xlabel("sample of the held-out flights (never seen in training)")
+    axes[1].set_xlabel(
+        "sample of the held-out flights (vehicle a2: never fitted; they decided early stopping)"
+    )
     fig.suptitle("Fig. 5: the network against its teacher on held-out flights")
     _save(fig, fit_path)
     return error_path, fit_path
