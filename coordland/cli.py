@@ -211,7 +211,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--augmentation", type=_augmentation, default=None, metavar="none|NAME[,NAME...]",
         help="helper loops of fuzzy/rmnc around the map: none, all, or damper, integral, "
-        "alpha_filter (default: the parameter file's augmentation block)",
+        "alpha_filter (default: the parameter file's augmentation block; none without "
+        "--params flies the map's own shipped gains, controllers/data/fuzzy_bare.json and "
+        "rmnc_bare.json)",
     )  # fmt: skip
     run.add_argument(
         "--duration", type=duration_s, default=None, metavar="S",
@@ -378,6 +380,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="continue the campaign in DIR after a kill, done runs kept (default: "
                     "a new campaign)")  # fmt: skip
     add_progress_flag(mc)
+    from coordland.montecarlo.watch import add_watch_arguments
+
+    add_watch_arguments(mc)
     mc.set_defaults(func=cmd_mc)
 
     from coordland.tuning.command import add_tune_arguments, tune_from_args
@@ -452,6 +457,7 @@ def cmd_train(args: argparse.Namespace) -> int:
             tuple(args.holdout),
             tuple(args.test),
             args.teacher_params,
+            progress=not args.no_progress,
         )  # fmt: skip
     )
     print(f"trained {weights}: {len(result.history)} epochs, stop: {result.stop_reason}")

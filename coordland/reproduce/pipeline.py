@@ -226,7 +226,7 @@ class Pipeline:
         weights = self.out / "rmnc.json"
         summary = train_rmnc(logs, ood, fuzzy_params, weights, self.out / "rmnc_training.npz",
                              hidden=b.train_hidden, epochs=b.train_epochs,
-                             command=f"{regenerate_command()} (stage train)")  # fmt: skip
+                             command=f"{regenerate_command()} (stage train)", progress=not self.s.quiet)  # fmt: skip
         passed, record = self.screen("rmnc", "rmnc", str(fuzzy_params), str(weights),
                                      self.out / "screen" / "rmnc")  # fmt: skip
         summary["screen_passed"] = passed

@@ -41,6 +41,7 @@ def train_rmnc(
     epochs: int,
     command: str,
     seed: int = 2,
+    progress: bool = False,
 ) -> dict[str, Any]:
     """Train, save the weights (and ``coordland train``'s PNG beside them) and an ``.npz``
     record (history, held-out fit) for the figures; return a summary of the errors."""
@@ -52,7 +53,7 @@ def train_rmnc(
     result = train(TrainOptions(
         runs=tuple(train_logs), out=weights_out, n_hidden=hidden, epochs=epochs, seed=seed,
         holdout_vehicles=(HOLDOUT_VEHICLE,), tests=tuple(ood_logs), teacher_params=teacher_params,
-        command=command,
+        command=command, progress=progress,
     ))  # fmt: skip
     box, _ = teacher_box(teacher_params)
     flights, _ = read_flights(tuple(train_logs))
