@@ -68,10 +68,12 @@ def departures(fuzzy: Path | None = None, smc: Path | None = None) -> dict[str, 
         "graph or landing geometry.",
         "D2": "Guidance and flare law. The references γ_d, α_d, ḣ_d and the speed command come from "
         "coordland's consensus layer (docs/coordination.md: altitude agreement, a joint glide-path "
-        "capture, speed and timing agreement over the communication graph at 10 Hz, then a flare). "
-        'The paper gives no guidance or flare law; its "desired value of γ is approximately zero" '
-        "(the level consensus segment) is one phase of ours. Touchdown time coordination is judged "
-        "by the touchdown spread.",
+        "capture, speed and timing agreement over the communication graph at 10 Hz) and, below the "
+        "flare height, from the coordinated flare (coordland/flare.py: a height profile indexed by "
+        "the time to go to the touchdown time the team agreed, flown by every controller, the "
+        'baseline included). The paper gives no guidance or flare law; its "desired value of γ is '
+        'approximately zero" (the level consensus segment) is one phase of ours. Touchdown time '
+        "coordination is judged by the touchdown spread.",
         "D3": "Augmentation of the fuzzy teacher and of the R-MNC (controllers/error_map.py, "
         "docs/controllers.md). The elevator output is an increment on the trimmed elevator; the map "
         "carries its own input normalisation and output gains; helper loops the paper does not have "
