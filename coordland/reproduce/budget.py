@@ -4,7 +4,8 @@ The paper's own budget is Table 3: N_pop = 70, I_max = 1000 generations for each
 controller (paper section 3.4). It does not say how many teacher flights, training epochs or
 Monte Carlo runs it used; the ``paper`` figures for those are this project's choice.
 ``default`` is sized to finish within an hour on this 2-core machine while other engineers'
-jobs share it, ``smoke`` within 15 minutes; the wall times measured are in
+jobs share it, ``smoke`` within 15 minutes (``default`` was 6 x 3 with 5 perturbed runs until a
+run of it measured 7 min 21 s on the current loop: it was enlarged to use the hour better); the wall times measured are in
 docs/reproduction.md. The robustness screen (``screen_runs`` flights of each candidate member,
 at most ``screen_candidates`` members) is this project's addition (tuning_stage.py).
 """
@@ -59,7 +60,7 @@ _B = Budget
 BUDGETS: dict[str, Budget] = {
     #            name    pop  gens  teacher ood epochs hidden calm pert screen cand
     "smoke": _B("smoke", 4, 2, 2, 1, 40, 10, 1, 1, 1, 1),
-    "default": _B("default", 6, 3, 3, 1, 150, 12, 1, 5, 2, 3),
+    "default": _B("default", 12, 5, 5, 2, 200, 12, 1, 10, 3, 3),
     "paper": _B("paper", PAPER_POP, PAPER_GENERATIONS, 20, 5, 300, 12, 1, 100, 10, 10),
 }  # fmt: skip
 
