@@ -119,7 +119,10 @@ def departures(fuzzy: Path | None = None, smc: Path | None = None) -> dict[str, 
         'the peak airborne |n_z − 1| of a3; (d) "γ lower" is a lower mean |γ| over the airborne '
         'flight; (e) "adaptability" is the share landed inside the criteria under moderate '
         "turbulence and with a2's elevator stuck, else the rise of the altitude-tracking error from "
-        "calm. The conditions are this project's (the paper names none).",
+        "calm, taken over coordland.metrics' Table 2 window, which since issue 8 starts at the first "
+        "sample: h − h_ref then holds the consensus manoeuvre, whose tens of feet are the "
+        "coordination layer's and common to every controller, so that fallback compares small "
+        "differences on a large shared level. The conditions are this project's (the paper names none).",
         "D10": "Fuzzy teacher (docs/fuzzy.md). Seven Gaussian sets per input; the TVC rule base "
         "holds Table 1's ten rules verbatim and completes the rest by index sums; the elevator "
         'rule base (the paper: "similar to Table 1") is this project\'s; NSGA-II tunes the 78 '

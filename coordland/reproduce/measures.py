@@ -15,7 +15,8 @@ paper's claims speak of (docs/reproduction.md, "How the claims are decided"):
   widened from the steady-descent window at the same time, from the paper's wording).
 * mean |γ| over the airborne part of the flight (Figs 6d, 7d: "the gamma angle values
   throughout the mission").
-* RMS altitude-tracking error h - h_ref over the steady-descent window.
+* RMS altitude-tracking error h - h_ref over coordland.metrics' Table 2 window (since issue 8
+  it starts at the first sample, so the consensus manoeuvre, common to every controller, is in it).
 """
 
 from __future__ import annotations

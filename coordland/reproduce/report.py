@@ -402,8 +402,8 @@ def write_report(inputs: ReportInputs, path: Path) -> Path:
     lines += [
         "",
         "Means over runs (team values) or over vehicles and runs, with 95 % percentile-bootstrap "
-        "intervals where the values differ; landed shares with the Wilson interval. With 5 runs "
-        "the bootstrap interval is narrower than it should be: read it as a rough guide.",
+        "intervals where the values differ; landed shares with the Wilson interval. With few runs "
+        "the percentile bootstrap interval is narrower than it should be: read it as a rough guide.",
         "",
     ]
     lines += campaign_table(inputs.rows, inputs.controllers, list(inputs.conditions))
