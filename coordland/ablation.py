@@ -19,9 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from coordland.controllers.error_map import AUGMENTATIONS
-
-BARE_PARAMS = Path(__file__).resolve().parents[1] / "controllers" / "data" / "fuzzy_bare.json"
-BARE_WEIGHTS = Path(__file__).resolve().parents[1] / "controllers" / "data" / "rmnc_bare.json"
+from coordland.controllers.registry import BARE_SPEC_PATH, BARE_WEIGHTS_PATH
 
 
 @dataclass(frozen=True, slots=True)
@@ -83,9 +81,11 @@ def fly(controller: str, config: Config, out_dir: Path, seed: int) -> dict[str, 
     from coordland.controllers.rmnc.controller import DEFAULT_WEIGHTS
 
     # the files named explicitly: `--augmentation none` alone would fly the bare files
-    params = BARE_PARAMS if config.bare_file else DEFAULT_SPEC_PATH
+    params = BARE_SPEC_PATH if config.bare_file else DEFAULT_SPEC_PATH
     weights = (
-        (BARE_WEIGHTS if config.bare_file else DEFAULT_WEIGHTS) if controller == "rmnc" else None
+        (BARE_WEIGHTS_PATH if config.bare_file else DEFAULT_WEIGHTS)
+        if controller == "rmnc"
+        else None
     )
     make = controller_factory(controller, ControllerOptions(params, weights, config.augmentation))
     name = config.label.replace(" ", "_").replace("(", "").replace(")", "").replace(".", "_")
