@@ -77,6 +77,11 @@ class RunOptions:
     properties: tuple[tuple[str, float], ...] = ()
     #: Per-run changes (dispersions, faults) at fixed points of the loop (coordland.hooks)
     hooks: RunHooks | None = None
+    #: Write the log in this process (RunLogWriter) instead of a forked writer process
+    #: (coordland.log.background): one core per run in total, what runs in parallel want (a
+    #: Monte Carlo or tuning batch on every core: the writer's process then has no core of its
+    #: own and only adds its pickling). The same bytes either way.
+    log_in_process: bool = False
 
 
 @dataclass(slots=True)
@@ -97,6 +102,7 @@ class Flight:
     guidance: Guidance | None = None  # the coordination layer's last references (held)
     sense: Callable[[Observation], Observation] | None = None  # sensor model (coordland.hooks)
     thrust_commanded: bool = False  # the controller, not the autothrottle, sets the throttles
+    telemetry_topic: str = ""  # /V/controller (made once, not per step)
 
 
 @dataclass(frozen=True, slots=True)
@@ -152,27 +158,14 @@ def flare_h_ref_ft(raw: list[float], target: FlareTarget) -> float:
 
 
 def observation(raw: list[float], dt_s: float, refs: References) -> Observation:
+    # positional, in Observation's field order (a dataclass built from keywords costs about
+    # 3x; tests/unit/test_runner_observation.py checks the order against the field names)
     return Observation(
-        t_s=raw[V.I_T],
-        dt_s=dt_s,
-        h_agl_ft=raw[V.I_H_AGL],
-        hdot_fps=raw[V.I_HDOT],
-        alpha_deg=raw[V.I_ALPHA],
-        gamma_deg=raw[V.I_GAMMA],
-        theta_deg=raw[V.I_THETA],
-        q_dps=raw[V.I_Q] * V.RAD_TO_DEG,
-        vc_kts=raw[V.I_VC],
-        vt_fps=raw[V.I_VT],
-        nz_g=raw[V.I_NZ],
-        qbar_psf=raw[V.I_QBAR],
-        thrust_lbs=raw[V.I_THRUST],
-        elevator_deg=raw[V.I_ELEV],
-        tvc_deg=raw[V.I_TVC],
-        wow=raw[V.I_WOW] > 0.5,
-        x_m=raw[V.I_X],
-        y_m=raw[V.I_Y],
-        refs=refs,
-    )
+        raw[V.I_T], dt_s, raw[V.I_H_AGL], raw[V.I_HDOT], raw[V.I_ALPHA], raw[V.I_GAMMA],
+        raw[V.I_THETA], raw[V.I_Q] * V.RAD_TO_DEG, raw[V.I_VC], raw[V.I_VT], raw[V.I_NZ],
+        raw[V.I_QBAR], raw[V.I_THRUST], raw[V.I_ELEV], raw[V.I_TVC], raw[V.I_WOW] > 0.5,
+        raw[V.I_X], raw[V.I_Y], refs,
+    )  # fmt: skip
 
 
 def state_values(
@@ -270,7 +263,7 @@ def _run_scenario(
         ctrl = make_controller()
         ctrl.reset(veh.model, options.seed)
         sense = functools.partial(hooks.sense, i) if hooks is not None else None
-        flights.append(Flight(veh, ctrl, sense=sense))
+        flights.append(Flight(veh, ctrl, sense=sense, telemetry_topic=f"/{spec.name}/controller"))
     env = scenario.envelope
     duration = options.duration_s if options.duration_s is not None else scenario.duration_s
     n_steps = int(round(duration * scenario.fdm_rate_hz))
@@ -305,7 +298,7 @@ def _run_scenario(
         _live_view(options.live, scenario.name) as live,
         progress,
         # the live view needs the bytes here, in this process: the in-process writer (same file)
-        (RunLogWriter if options.live is not None else open_run_log)(
+        (RunLogWriter if options.live is not None or options.log_in_process else open_run_log)(
             options.out_path,
             vehicles=[f.vehicle.name for f in flights],
             metadata=metadata,
@@ -415,18 +408,20 @@ def _control_step(
         _apply(f, cmd, raw, t_s, ctrl_dt)
         telemetry = f.controller.telemetry()
         if telemetry is not None:
-            log.message(f"/{veh.name}/controller", t_s, {"t_s": t_s, **telemetry},
-                        "coordland.ControllerTelemetry", TELEMETRY_SCHEMA)  # fmt: skip
+            log.message(f.telemetry_topic or f"/{veh.name}/controller", t_s,
+                        {"t_s": t_s, **telemetry}, "coordland.ControllerTelemetry",
+                        TELEMETRY_SCHEMA)  # fmt: skip
         if g is None:
             h_ref = raw[V.I_HREF]
         elif g.flare is not None and refs.flare:
             h_ref = flare_h_ref_ft(raw, g.flare)
         else:
             h_ref = g.h_cmd_ft
-        log.state(veh.name, t_s, state_values(raw, refs, h_ref, t_s))
-        log.command(veh.name, t_s, f.command)
+        name = veh.name
+        log.state(name, t_s, state_values(raw, refs, h_ref, t_s))
+        log.command(name, t_s, f.command)
         if fix:
-            log.fix(veh.name, t_s, raw[V.I_LAT], raw[V.I_LON], raw[V.I_H_SL] * geo.FT_TO_M)
+            log.fix(name, t_s, raw[V.I_LAT], raw[V.I_LON], raw[V.I_H_SL] * geo.FT_TO_M)
 
 
 def log_guidance(

@@ -187,7 +187,12 @@ class ClosedLoopEvaluator:
             make,
             job.controller,
             RunOptions(
-                out, seed=job.seed, parameters=text, duration_s=job.duration_s, live=job.live
+                out,
+                seed=job.seed,
+                parameters=text,
+                duration_s=job.duration_s,
+                live=job.live,
+                log_in_process=True,  # one core per evaluation: the batch fills the cores
             ),
         )
         metrics = metrics_from_file(out, MetricsConfig(undefined_g=FAIL_G))

@@ -44,7 +44,6 @@ import numpy as np
 
 from coordland.controllers.allocation.effectiveness import (
     pitch_effectiveness,
-    pitch_effectiveness_pair,
     tvc_pitch_moment_lbsft,
 )
 from coordland.controllers.base import Observation, PitchCommand
@@ -162,24 +161,26 @@ class SlidingModeController:
 
     def reset(self, model: VehicleModel, seed: int) -> None:
         self.m = model
-        self.prev: dict[str, float] = {}  # last values of the differentiated signals
-        self.rate: dict[str, float] = {}  # their filtered rates
+        # the design model's numbers, read once (plain floats: the step is scalar arithmetic,
+        # where numpy on 2-vectors and dict look-ups cost more than they compute)
+        self._cl_alpha = model.coeff("CL_alpha")
+        self._cm0 = model.coeff("Cm0")
+        self._cm_alpha = model.coeff("Cm_alpha")
+        self._cm_q = model.coeff("Cm_q")
+        self._cm_de = model.coeff("Cm_de")
+        self._z_e_ft = -model.nozzle_z_above_ft  # positive below the CG
+        # last values of the differentiated signals (None: none yet) and their filtered rates
+        self._prev_hdot: float | None = None
+        self._prev_hdot_d: float | None = None
+        self._prev_gamma: float | None = None
+        self._prev_vt: float | None = None
+        self._rate_hdot = self._rate_hdot_d = self._rate_gamma = self._rate_vt = 0.0
         self.hddot_c_fps2 = 0.0
         self.gamma_c_deg: float | None = None
         self.alpha_c_deg: float | None = None
         self.f0_lbs: float | None = None
         self._b_checked = False  # the effectiveness inputs were validated once (first step)
         self._tel = {}
-
-    def _rate(self, key: str, value: float, dt: float) -> float:
-        """Filtered difference d(value)/dt (0 on the first call)."""
-        previous = self.prev.get(key)
-        self.prev[key] = value
-        rate = self.rate.get(key, 0.0)
-        if previous is not None:
-            rate += (dt / (DIFF_TAU_S + dt)) * ((value - previous) / dt - rate)
-        self.rate[key] = rate
-        return rate
 
     def step(self, obs: Observation) -> PitchCommand:
         p, m, dt = self.p, self.m, obs.dt_s
@@ -188,13 +189,25 @@ class SlidingModeController:
             return PitchCommand(None, None)
         vt = max(obs.vt_fps, 50.0)
         cos_g = max(math.cos(obs.gamma_deg * DEG), 0.5)
+        refs = obs.refs
+        # filtered differences d(value)/dt, 0 on the first step:
+        # rate += (dt / (tau + dt)) * ((value - previous) / dt - rate)
+        k_diff = dt / (DIFF_TAU_S + dt)
+        hdot, hdot_d, gamma = obs.hdot_fps, refs.hdot_d_fps, obs.gamma_deg
+        if self._prev_hdot is not None:
+            self._rate_hdot += k_diff * ((hdot - self._prev_hdot) / dt - self._rate_hdot)
+        if self._prev_hdot_d is not None:
+            self._rate_hdot_d += k_diff * ((hdot_d - self._prev_hdot_d) / dt - self._rate_hdot_d)
+        if self._prev_gamma is not None:
+            self._rate_gamma += k_diff * ((gamma - self._prev_gamma) / dt - self._rate_gamma)
+        self._prev_hdot, self._prev_hdot_d, self._prev_gamma = hdot, hdot_d, gamma
         # 1. ḣ surface (Eq. 18) -> vertical-jerk command -> γ command
-        flare = obs.refs.flare
+        flare = refs.flare
         lam_h = p.lambda_hdot_per_s * (p.flare_hdot_gain if flare else 1.0)
         eps_h = p.epsilon_hdot_fps3 * (p.flare_hdot_gain if flare else 1.0)
-        e_h = obs.hdot_fps - obs.refs.hdot_d_fps
-        hddot = self._rate("hdot", obs.hdot_fps, dt)
-        hddot_d = self._rate("hdot_d", obs.refs.hdot_d_fps, dt)
+        e_h = hdot - hdot_d
+        hddot = self._rate_hdot
+        hddot_d = self._rate_hdot_d
         s_h = (hddot - hddot_d) + lam_h * e_h
         jerk_c = -lam_h * (hddot - hddot_d) - eps_h * math.tanh(s_h / p.delta_hdot_fps2)
         hddot_c = self.hddot_c_fps2 + jerk_c * dt
@@ -205,65 +218,64 @@ class SlidingModeController:
         gamma_c_dot = math.degrees(hddot_c / (vt * cos_g))
         gamma_c_ddot = math.degrees(jerk_c / (vt * cos_g))
         if self.gamma_c_deg is None:
-            self.gamma_c_deg = obs.gamma_deg
+            self.gamma_c_deg = gamma
         gamma_c = self.gamma_c_deg + gamma_c_dot * dt
         if abs(gamma_c) > p.gamma_max_abs_deg:
             gamma_c = math.copysign(p.gamma_max_abs_deg, gamma_c)
             gamma_c_dot = gamma_c_ddot = 0.0
         self.gamma_c_deg = gamma_c
         # 2. γ surface -> α command
-        gamma_dot = self._rate("gamma", obs.gamma_deg, dt)
+        gamma_dot = self._rate_gamma
         de_g = gamma_dot - gamma_c_dot
-        s_g = de_g + p.lambda_gamma_per_s * (obs.gamma_deg - gamma_c)
+        s_g = de_g + p.lambda_gamma_per_s * (gamma - gamma_c)
         qbar = max(obs.qbar_psf, 1.0)
-        z_alpha = qbar * m.wing_area_ft2 * m.coeff("CL_alpha") / (m.mass_slug * vt)  # 1/s
+        area = m.wing_area_ft2
+        z_alpha = qbar * area * self._cl_alpha / (m.mass_slug * vt)  # 1/s
         alpha_c_dot = (
             gamma_c_ddot
             - p.lambda_gamma_per_s * de_g
             - p.epsilon_gamma_dps2 * math.tanh(s_g / p.delta_gamma_dps)
         ) / z_alpha
+        alpha = obs.alpha_deg
         if self.alpha_c_deg is None:
-            self.alpha_c_deg = obs.alpha_deg
+            self.alpha_c_deg = alpha
         alpha_c = self.alpha_c_deg + alpha_c_dot * dt
         if not p.alpha_min_deg <= alpha_c <= p.alpha_max_deg:
             alpha_c = max(p.alpha_min_deg, min(p.alpha_max_deg, alpha_c))
             alpha_c_dot = 0.0
         self.alpha_c_deg = alpha_c
         # 3. α surface -> pitching moment
-        alpha_dot = obs.q_dps - gamma_dot
+        q_dps = obs.q_dps
+        alpha_dot = q_dps - gamma_dot
         de_a = alpha_dot - alpha_c_dot
-        s_a = de_a + p.lambda_alpha_per_s * (obs.alpha_deg - alpha_c)
+        s_a = de_a + p.lambda_alpha_per_s * (alpha - alpha_c)
         alpha_ddot = -p.lambda_alpha_per_s * de_a - p.epsilon_alpha_dps2 * math.tanh(
             s_a / p.delta_alpha_dps
         )
-        qsc = qbar * m.wing_area_ft2 * m.chord_ft
+        chord = m.chord_ft
+        qsc = qbar * area * chord
         cm_req = m.iyy_slugft2 * alpha_ddot * DEG / qsc
-        q_hat = obs.q_dps * DEG * m.chord_ft / (2.0 * vt)
-        cm_aero = (
-            m.coeff("Cm0") + m.coeff("Cm_alpha") * obs.alpha_deg * DEG + m.coeff("Cm_q") * q_hat
-        )
+        q_hat = q_dps * DEG * chord / (2.0 * vt)
+        cm_aero = self._cm0 + self._cm_alpha * alpha * DEG + self._cm_q * q_hat
         thrust = max(obs.thrust_lbs, 0.0)
-        cm_ctrl_now = (
-            m.coeff("Cm_de") * obs.elevator_deg * DEG
-            + tvc_pitch_moment_lbsft(
-                thrust, m.nozzle_arm_ft, -m.nozzle_z_above_ft, obs.tvc_deg * DEG
-            )
-            / qsc
-        )
-        args = (
-            m.coeff("Cm_de"), qbar, m.wing_area_ft2, m.chord_ft, thrust, m.nozzle_arm_ft,
-            -m.nozzle_z_above_ft, obs.tvc_deg * DEG,
-        )  # fmt: skip
-        if self._b_checked and math.isfinite(qbar + thrust + obs.tvc_deg):
+        cm_de, arm, z_e = self._cm_de, m.nozzle_arm_ft, self._z_e_ft
+        elevator, tvc_deg = obs.elevator_deg, obs.tvc_deg
+        tvc = tvc_deg * DEG
+        if self._b_checked and math.isfinite(qbar + thrust + tvc_deg):
             # the model's constants were checked at the first step and the state is finite:
-            # the unchecked two-float form, the same numbers (issue 11: the checked array form
-            # and a numpy sum of two numbers were 8 % of an smc run)
-            b0, b1 = pitch_effectiveness_pair(*args)
-        else:  # InputError for what the formula cannot use
+            # the unchecked forms, the same numbers (the effectiveness row of
+            # pitch_effectiveness_pair, the moment of tvc_pitch_moment_lbsft)
+            cos_t, sin_t = math.cos(tvc), math.sin(tvc)
+            m_tvc = -thrust * arm * sin_t + thrust * z_e * cos_t
+            b0, b1 = cm_de, -thrust * (arm * cos_t + z_e * sin_t) / qsc
+        else:  # InputError for what the formulas cannot use
+            m_tvc = tvc_pitch_moment_lbsft(thrust, arm, z_e, tvc)
+            args = (cm_de, qbar, area, chord, thrust, arm, z_e, tvc)
             b0, b1 = (float(x) for x in pitch_effectiveness(*args))
             self._b_checked = True
+        cm_ctrl_now = cm_de * elevator * DEG + m_tvc / qsc
         # the demand as the allocator sees it (B·u + dcm), bounded to what ±20° can produce
-        cm_lin_now = b0 * obs.elevator_deg * DEG + b1 * obs.tvc_deg * DEG
+        cm_lin_now = b0 * elevator * DEG + b1 * tvc_deg * DEG
         cm_max = (abs(b0) + abs(b1)) * LIMIT_DEG * DEG  # moment_authority((b0, b1))
         v = max(-cm_max, min(cm_max, cm_lin_now + (cm_req - cm_aero) - cm_ctrl_now))
         dcm = v - cm_lin_now
@@ -281,9 +293,16 @@ class SlidingModeController:
     def _thrust(self, obs: Observation, vt: float, thrust: float, dt: float) -> float:
         """Thrust of the speed surface s_V = V - V_d: F = F_0 + m V̇_des / cos α."""
         p, m = self.p, self.m
-        ratio = vt / max(obs.vc_kts * KT_TO_FPS, 1.0)  # true over calibrated airspeed
-        s_v = (obs.vc_kts - obs.refs.speed_cmd_kts) * KT_TO_FPS * ratio  # ft/s
-        vdot = self._rate("vt", obs.vt_fps, dt)
+        vc = obs.vc_kts
+        ratio = vt / max(vc * KT_TO_FPS, 1.0)  # true over calibrated airspeed
+        s_v = (vc - obs.refs.speed_cmd_kts) * KT_TO_FPS * ratio  # ft/s
+        value = obs.vt_fps
+        if self._prev_vt is not None:
+            self._rate_vt += (dt / (DIFF_TAU_S + dt)) * (
+                (value - self._prev_vt) / dt - self._rate_vt
+            )
+        self._prev_vt = value
+        vdot = self._rate_vt
         cos_a = max(math.cos(obs.alpha_deg * DEG), 0.5)
         f0_now = thrust - m.mass_slug * vdot / cos_a
         if self.f0_lbs is None:
@@ -293,7 +312,8 @@ class SlidingModeController:
         return max(0.0, self.f0_lbs + m.mass_slug * vdot_des / cos_a)
 
     def telemetry(self) -> dict[str, float | bool] | None:
-        return dict(self._tel) if self._tel else None
+        # a new dict every step (never mutated after), so the caller may keep it
+        return self._tel if self._tel else None
 
 
 def moment_authority(b: np.ndarray) -> float:

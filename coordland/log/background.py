@@ -159,9 +159,13 @@ class BackgroundLogWriter:
     def _queue(self, t_s: float, call: tuple[Any, ...]) -> None:
         self._add(call)
         if t_s >= self._next_send_s or len(self._calls) >= BATCH_CALLS:
-            if t_s >= self._next_send_s and math.isfinite(t_s):
-                self._next_send_s = (math.floor(t_s / self._interval) + 1.0) * self._interval
-            self._send_batch()
+            self._due(t_s)
+
+    def _due(self, t_s: float) -> None:
+        """A call was queued at ``t_s`` at or past the next flush point, or the batch is full."""
+        if t_s >= self._next_send_s and math.isfinite(t_s):
+            self._next_send_s = (math.floor(t_s / self._interval) + 1.0) * self._interval
+        self._send_batch()
 
     def _send_batch(self) -> None:
         if self._status != "open":
@@ -184,10 +188,16 @@ class BackgroundLogWriter:
             _raise(reply, f"run log {self.path}: its writer process died")
 
     def state(self, vehicle: str, t_s: float, values: Sequence[float | bool]) -> None:
-        self._queue(t_s, ("state", vehicle, t_s, values))
+        self._add(("state", vehicle, t_s, values))  # _queue, inlined: called every controller step
+        if t_s >= self._next_send_s or len(self._calls) >= BATCH_CALLS:
+            self._due(t_s)
 
     def command(self, vehicle: str, t_s: float, values: Sequence[Any]) -> None:
-        self._queue(t_s, ("command", vehicle, t_s, values))
+        self._add(
+            ("command", vehicle, t_s, values)
+        )  # _queue, inlined: called every controller step
+        if t_s >= self._next_send_s or len(self._calls) >= BATCH_CALLS:
+            self._due(t_s)
 
     def touchdown(self, vehicle: str, t_s: float, values: Sequence[Any]) -> None:
         self._queue(t_s, ("touchdown", vehicle, t_s, values))

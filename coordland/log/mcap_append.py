@@ -14,12 +14,101 @@ from __future__ import annotations
 
 import io
 import struct
+import zlib
 from collections.abc import Callable
+from typing import Any
 
+import zstandard
 from mcap._chunk_builder import ChunkBuilder
 from mcap.opcode import Opcode
-from mcap.records import MessageIndex, Statistics
-from mcap.writer import Writer
+from mcap.records import Chunk, ChunkIndex, MessageIndex, Statistics
+from mcap.writer import CompressionType, IndexType, Writer
+
+#: zstd level of the run log's chunks. Level 1 against mcap's level 3 (``zstandard.compress``), on
+#: a 1 MiB chunk of a real baseline mission's messages (one-off measurement, 2026-12-16, best of
+#: 5): 1.61 against 3.24 ms, and a smaller chunk (ratio 5.5 against 4.6).
+ZSTD_LEVEL = 1
+# opcode, record length, channel id, records length (MCAP spec, "Message Index"), then the
+# (log time, offset) pairs as little-endian uint64
+_INDEX_HEADER = struct.Struct("<BQHI")
+
+
+class ChunkWriter(Writer):
+    """``mcap.writer.Writer`` whose chunks are finished by :meth:`_Writer__finalize_chunk`
+    below: the same records in the same order as mcap 1.x's own, with zstd at
+    :data:`ZSTD_LEVEL` through one reused compressor and each message index packed in one
+    ``struct.pack`` (mcap writes it with two Python calls per message). Readers see an ordinary
+    MCAP file (``tests/unit/test_log_writer.py`` reads it back with mcap's readers).
+
+    It overrides a private method of mcap 1.x (name-mangled ``Writer.__finalize_chunk``) and
+    reads its private attributes; :func:`chunk_writer_supported` says whether the installed
+    mcap has them, else the run log uses the stock ``Writer``."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._zstd = zstandard.ZstdCompressor(level=ZSTD_LEVEL)
+
+    def _Writer__finalize_chunk(self) -> None:  # noqa: N802 - overrides mcap's private method
+        builder: ChunkBuilder | None = self._Writer__chunk_builder  # type: ignore[attr-defined]
+        if not builder or builder.num_messages == 0:
+            return
+        stats: Statistics = self._Writer__statistics  # type: ignore[attr-defined]
+        stats.chunk_count += 1
+        chunk_data = builder.end()
+        kind = self._Writer__compression  # type: ignore[attr-defined]
+        if kind == CompressionType.ZSTD:
+            compression, data = "zstd", self._zstd.compress(chunk_data)
+        elif kind == CompressionType.LZ4:
+            import lz4.frame  # type: ignore[import-untyped]
+
+            compression, data = "lz4", lz4.frame.compress(chunk_data)
+        else:
+            compression, data = "", chunk_data
+        crcs = self._Writer__enable_crcs  # type: ignore[attr-defined]
+        chunk = Chunk(
+            compression=compression, data=data, message_start_time=builder.message_start_time,
+            message_end_time=builder.message_end_time,
+            uncompressed_crc=zlib.crc32(chunk_data) if crcs else 0,
+            uncompressed_size=len(chunk_data),
+        )  # fmt: skip
+        flush = self._Writer__flush  # type: ignore[attr-defined]
+        stream = self._Writer__stream  # type: ignore[attr-defined]
+        records = self._Writer__record_builder  # type: ignore[attr-defined]
+        flush()
+        chunk_start = stream.tell()
+        chunk.write(records)
+        index = ChunkIndex(
+            message_start_time=chunk.message_start_time, message_end_time=chunk.message_end_time,
+            chunk_start_offset=chunk_start, chunk_length=records.count, message_index_offsets={},
+            message_index_length=0, compression=chunk.compression, compressed_size=len(data),
+            uncompressed_size=chunk.uncompressed_size,
+        )  # fmt: skip
+        flush()
+        index_start = stream.tell()
+        if self._Writer__index_types & IndexType.MESSAGE:  # type: ignore[attr-defined]
+            buffer = records._buffer
+            for channel_id, message_index in builder.message_indices.items():
+                index.message_index_offsets[channel_id] = index_start + records.count
+                pairs = message_index.records
+                n = 16 * len(pairs)
+                buffer.write(_INDEX_HEADER.pack(Opcode.MESSAGE_INDEX, 6 + n, channel_id, n))
+                buffer.write(struct.pack(f"<{2 * len(pairs)}Q", *[x for p in pairs for x in p]))
+        index.message_index_length = records.count
+        flush()
+        self._Writer__chunk_indices.append(index)  # type: ignore[attr-defined]
+        builder.reset()
+
+
+def chunk_writer_supported() -> bool:
+    """Whether the installed mcap has the private attributes :class:`ChunkWriter` uses."""
+    probe = Writer(io.BytesIO())
+    names = ("chunk_builder", "statistics", "compression", "enable_crcs", "flush", "stream",
+             "record_builder", "index_types", "chunk_indices", "finalize_chunk")  # fmt: skip
+    return all(hasattr(probe, f"_Writer__{n}") for n in names) and isinstance(
+        getattr(probe._Writer__record_builder, "_buffer", None),  # type: ignore[attr-defined]
+        io.BytesIO,
+    )
+
 
 # opcode, record length, channel id, sequence, log time, publish time (MCAP spec, "Message").
 _MESSAGE_HEADER = struct.Struct("<BQHIQQ")

@@ -30,7 +30,7 @@ from coordland import __version__
 from coordland.errors import InputError
 from coordland.log import lock, schemas
 from coordland.log.fields import COMMAND_FIELDS, STATE_FIELDS, TOUCHDOWN_FIELDS
-from coordland.log.mcap_append import MessageAppender
+from coordland.log.mcap_append import ChunkWriter, MessageAppender, chunk_writer_supported
 from coordland.log.scene import (
     RunwayDrawing,
     aircraft_entity,
@@ -56,9 +56,10 @@ LOG_FORMAT = "coordland-log/1"
 PARTIAL_SUFFIX = ".partial"
 RUN_METADATA = "run"
 RUN_END_METADATA = "run_end"
-#: zstd level 3 (zstandard's default, what mcap's Writer uses): a real three-ship run shrinks ~4x
-#: (synthetic random data of benchmarks/bench_log.py 3.4x) for ~5-10 % more writer time.
+#: zstd, at level 1 (coordland.log.mcap_append.ZSTD_LEVEL; mcap's own Writer uses level 3, the
+#: fallback where the installed mcap lacks what ChunkWriter needs)
 COMPRESSION = CompressionType.ZSTD
+_WRITER = ChunkWriter if chunk_writer_supported() else Writer
 CHUNK_SIZE_BYTES = 1024 * 1024  # mcap's default; a 5 s flush interval makes ~0.6 MB chunks
 
 _VEHICLE_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
@@ -232,7 +233,7 @@ class RunLogWriter:
         self._flush_interval_s = float(flush_interval_s)
         self._next_flush_s = self._flush_interval_s
         self._status = "open"
-        self._mcap = Writer(
+        self._mcap = _WRITER(
             self._file, chunk_size=CHUNK_SIZE_BYTES, compression=COMPRESSION, enable_data_crcs=True
         )  # data-section CRC: the reader tells a damaged file from a cut-short one
         self._mcap.start(profile="", library=f"coordland {__version__}; {LIBRARY_IDENTIFIER}")

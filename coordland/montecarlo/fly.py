@@ -96,7 +96,7 @@ def _fly(job: FlyJob) -> list[dict[str, object]]:
     out = Path(job.out_path)
     run_scenario(scenario, make, job.controller, RunOptions(
         out, seed=job.draw.seed, parameters=run_parameters(job), duration_s=job.duration_s, hooks=hooks,
-        live=job.live,
+        live=job.live, log_in_process=True,  # one core per run: the batch fills the cores
     ))  # fmt: skip
     run = read_run(out, commands=False)  # the rows below use no command table
     m = compute_metrics(run)
