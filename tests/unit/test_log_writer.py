@@ -172,6 +172,42 @@ def test_fast_append_gives_the_bytes_of_mcap_add_message(tmp_path: Path) -> None
     assert fast.read_bytes() == stock.read_bytes()
 
 
+@pytest.mark.parametrize("compression", ["none", "zstd", "lz4"])
+def test_chunk_writer_gives_the_records_of_mcap_writer(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, compression: str
+) -> None:
+    """ChunkWriter (zstd level 1, message indexes packed at once) against mcap's own Writer:
+    byte for byte without compression; otherwise the same messages, in the same chunks, read
+    back by mcap's seeking and streaming readers."""
+    from mcap.writer import CompressionType, Writer
+
+    from coordland.log import writer as writer_module
+    from coordland.log.mcap_append import ChunkWriter, chunk_writer_supported
+
+    assert chunk_writer_supported() and writer_module._WRITER is ChunkWriter
+    monkeypatch.setattr(writer_module, "COMPRESSION", CompressionType[compression.upper()])
+    ours = write_sample(tmp_path / "ours.mcap", flush_interval_s=0.3)
+    monkeypatch.setattr(writer_module, "_WRITER", Writer)
+    stock = write_sample(tmp_path / "stock.mcap", flush_interval_s=0.3)
+    if compression == "none":
+        assert ours.read_bytes() == stock.read_bytes()
+    assert mcap_messages(ours) == mcap_messages(stock)
+    for path in (ours, stock):
+        with path.open("rb") as f:
+            streamed = [m for _, _, m in NonSeekingReader(f, validate_crcs=True).iter_messages()]
+        assert len(streamed) == len(mcap_messages(path))
+    with ours.open("rb") as f, stock.open("rb") as g:
+        a, b = make_reader(f).get_summary(), make_reader(g).get_summary()
+    assert a is not None and b is not None
+    assert a.statistics == b.statistics
+    assert [(c.message_start_time, c.message_end_time, c.compression, c.uncompressed_size)
+            for c in a.chunk_indexes] == [
+        (c.message_start_time, c.message_end_time, c.compression, c.uncompressed_size)
+        for c in b.chunk_indexes
+    ]  # fmt: skip
+    assert len(a.chunk_indexes) > 2  # several chunks, each with its message indexes
+
+
 def test_fast_append_handles_out_of_order_times(tmp_path: Path) -> None:
     """The statistics and chunk times take the minimum, as Writer.add_message does."""
     paths = []
