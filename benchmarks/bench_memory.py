@@ -6,8 +6,12 @@ descendants (the log writer's process, every batch child, the forkserver) are su
 and the largest sum is the peak. Shared pages count once per process, so the sum overstates
 what the machine needs; the largest single process is printed beside it. A batch of ``--runs``
 and one of twice as many are compared: with results streamed to disk the peak should not grow.
+``--series 10,40,100`` adds 2-worker campaigns of that many short runs (``--series-duration-s``
+simulated seconds each, a campaign file with ``duration_s``), to see whether a long campaign's
+memory grows with its number of runs without flying a long one.
 
     .venv/bin/python benchmarks/bench_memory.py [--runs 2] [--controller baseline]
+                                                [--series 10,40,100] [--series-duration-s 10]
 """
 
 from __future__ import annotations
@@ -18,6 +22,7 @@ import sys
 import tempfile
 import threading
 import time
+from pathlib import Path
 
 import psutil
 
@@ -63,9 +68,30 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=2, help="runs of the smaller batch (2)")
     ap.add_argument("--controller", default="baseline")
+    ap.add_argument("--series", default="", help="short-run campaign sizes, e.g. 10,40,100")
+    ap.add_argument("--series-duration-s", type=float, default=10.0)
+    ap.add_argument("--skip-full", action="store_true", help="only the --series campaigns")
     args = ap.parse_args()
     mib = 2**20
     with tempfile.TemporaryDirectory(prefix="bench-memory-") as tmp:
+        for runs in [int(n) for n in args.series.split(",") if n]:
+            campaign = Path(tmp) / f"series{runs}.toml"
+            campaign.write_text(
+                f'[campaign]\nscenario = "three_ship"\ncontrollers = ["{args.controller}"]\n'
+                f"runs = {runs}\nseed = 4\nduration_s = {args.series_duration_s}\n"
+            )
+            wall, total, single = peak_rss(
+                [*COORDLAND, "mc", "--campaign", str(campaign), "--workers", "2",
+                 "--out", f"{tmp}/series{runs}", "--no-progress"]
+            )  # fmt: skip
+            print(
+                f"  `coordland mc` {runs} runs of {args.series_duration_s:g} s, 2 workers: "
+                f"{wall:.1f} s, peak RSS {total / mib:.0f} MiB summed (largest process "
+                f"{single / mib:.0f} MiB)",
+                flush=True,
+            )
+        if args.skip_full:
+            return
         wall, total, single = peak_rss(
             [*COORDLAND, "run", "--controller", args.controller, "--out", f"{tmp}/run",
              "--no-progress"]
