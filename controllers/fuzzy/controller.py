@@ -26,7 +26,11 @@ class FuzzyController(ErrorMapController):
         self._sha = spec_sha256(spec)
 
     def identity(self) -> dict[str, object]:
-        return {**super().identity(), "fuzzy_spec_sha256": self._sha}
+        return {
+            **super().identity(),
+            "fuzzy_spec_sha256": self._sha,
+            "fuzzy_backend": self.engine.backend,  # "compiled" or "numpy" (docs/fuzzy.md)
+        }
 
     def _map(
         self, e_alpha_deg: float, e_gamma_deg: float, e_hdot_fps: float

@@ -17,6 +17,17 @@ Inference, per output:
 If every rule strength underflows to zero (impossible with Gaussian sets in double precision
 for the shipped universes) the output is 0.0, not NaN.
 
+Two implementations of the same inference (docs/fuzzy.md, "Which path flies"):
+
+- **compiled** (``controllers/fuzzy/_mamdani.c``, built by ``make setup``): flies whenever it is
+  built, for :meth:`MamdaniEngine.evaluate_one` and :meth:`MamdaniEngine.evaluate` alike, so the
+  two stay bit-identical to each other. It differs from the numpy path only in ``exp`` (the C
+  library's; numpy uses its own SIMD one), by at most a few 1e-15 deg on the shipped spec;
+  deterministic (tests/unit/test_fuzzy_kernel.py bounds the difference over random inputs).
+- **numpy** (:meth:`MamdaniEngine.evaluate_numpy`, :meth:`MamdaniEngine.evaluate_one_numpy`): the
+  reference the compiled path is tested against, and the fallback where the extension is not
+  built (one warning per process).
+
 Examples
 --------
 >>> eng = MamdaniEngine(load_default_spec())
@@ -27,9 +38,12 @@ True
 
 from __future__ import annotations
 
+import importlib
 import math
+import warnings
 from importlib import resources
 from pathlib import Path
+from typing import Any, Literal
 
 import numpy as np
 
@@ -44,6 +58,7 @@ from coordland.controllers.fuzzy.spec import (
 from coordland.errors import InputError
 
 __all__ = [
+    "BACKENDS",
     "DEFAULT_SPEC_PATH",
     "INPUT_NAMES",
     "OUTPUT_NAMES",
@@ -58,6 +73,34 @@ __all__ = [
 DEFAULT_SPEC_PATH: Path = Path(
     str(resources.files("coordland.controllers") / "data" / "fuzzy_default.json")
 )
+
+Backend = Literal["auto", "compiled", "numpy"]
+#: ``auto``: the compiled kernel if it is built, else numpy (with one warning per process).
+BACKENDS: tuple[str, ...] = ("auto", "compiled", "numpy")
+#: The constructor layout of controllers/fuzzy/_mamdani.c this module speaks (its KERNEL_VERSION).
+KERNEL_VERSION = 1
+
+
+def _load_kernel() -> tuple[Any, str]:
+    """(the compiled module, "") or (None, why it cannot be used)."""
+    try:
+        _mamdani = importlib.import_module("coordland.controllers.fuzzy._mamdani")
+    except ImportError as exc:
+        return None, f"not built ({exc})"
+    version = getattr(_mamdani, "KERNEL_VERSION", None)
+    if version != KERNEL_VERSION:
+        return None, f"stale build (kernel version {version}, this engine needs {KERNEL_VERSION})"
+    return _mamdani, ""
+
+
+_kernel_module, _kernel_problem = _load_kernel()
+_warned_fallback = False
+
+
+def kernel_status() -> str:
+    """``"compiled"`` if the compiled kernel is available, else why it is not."""
+    return "compiled" if _kernel_module is not None else _kernel_problem
+
 
 #: Rows per block in :meth:`MamdaniEngine.evaluate` (two (rows, resolution) buffers; measured
 #: fastest of 32..512 on this machine's 1 MiB L2).
@@ -86,9 +129,15 @@ class MamdaniEngine:
     spec
         The validated definition; the engine precomputes the output membership grids from it,
         so build a new engine for new parameters (cheap: about 0.1 ms).
+    backend
+        ``"auto"`` (default): the compiled kernel where it is built, otherwise the numpy path
+        with a one-time :class:`RuntimeWarning`; ``"compiled"``: the kernel or InputError;
+        ``"numpy"``: the reference path. :attr:`backend` says which one flies.
     """
 
-    def __init__(self, spec: FuzzySpec) -> None:
+    def __init__(self, spec: FuzzySpec, backend: Backend = "auto") -> None:
+        if backend not in BACKENDS:
+            raise InputError(f"fuzzy engine backend {backend!r}: valid: {', '.join(BACKENDS)}")
         self._spec = spec
         ops = spec.operators
         self._and_min = ops.and_op == "min"
@@ -143,6 +192,44 @@ class MamdaniEngine:
         self._lo_t = tuple(float(x) for x in self._lo)
         self._hi_t = tuple(float(x) for x in self._hi)
         self._buf1 = np.empty((n_out * n_sets, res))
+        self._kernel = self._make_kernel(backend, [len(o.sets) for o in spec.outputs])
+
+    def _make_kernel(self, backend: str, sets_per_output: list[int]) -> Any:
+        global _warned_fallback
+        if backend == "numpy":
+            return None
+        if _kernel_module is None:
+            if backend == "compiled":
+                raise InputError(
+                    f"fuzzy engine backend 'compiled': the kernel is {_kernel_problem}"
+                )
+            if not _warned_fallback:
+                _warned_fallback = True
+                warnings.warn(
+                    f"coordland: the compiled fuzzy kernel is {_kernel_problem}; the numpy engine "
+                    "flies instead (same inference, about 10x slower per call; `make setup` "
+                    "builds the kernel)",
+                    RuntimeWarning,
+                    stacklevel=3,
+                )
+            return None
+        # per rule (in the reduceat order), its (output, set) slot
+        slots = np.repeat(self._r_slots, np.diff(np.r_[self._r_starts, self._r_first.size]))
+        i32 = np.int32
+        return _kernel_module.Kernel(
+            self._and_min, self._impl_min, self._c.shape[1], self._n_sets, self._y.shape[1],
+            self._gin.tobytes(), self._lo.tobytes(), self._hi.tobytes(),
+            np.ascontiguousarray(self._c).tobytes(), np.ascontiguousarray(self._k).tobytes(),
+            self._r_first.astype(i32).tobytes(), self._r_second.astype(i32).tobytes(),
+            slots.astype(i32).tobytes(), np.array(sets_per_output, dtype=i32).tobytes(),
+            self._sign.tobytes(), np.ascontiguousarray(self._m).tobytes(), self._y.tobytes(),
+            InputError, INPUT_NAMES,
+        )  # fmt: skip
+
+    @property
+    def backend(self) -> str:
+        """Which path flies: ``"compiled"`` or ``"numpy"``."""
+        return "compiled" if self._kernel is not None else "numpy"
 
     @property
     def spec(self) -> FuzzySpec:
@@ -187,7 +274,7 @@ class MamdaniEngine:
         return out
 
     def evaluate(self, x: np.ndarray) -> np.ndarray:
-        """Outputs for each row of ``x``.
+        """Outputs for each row of ``x`` (on the path :attr:`backend` names).
 
         Parameters
         ----------
@@ -199,6 +286,15 @@ class MamdaniEngine:
         numpy.ndarray
             Shape (n, 2): columns ``delta_t_deg, delta_e_deg``.
         """
+        if self._kernel is None:
+            return self.evaluate_numpy(x)
+        arr = np.ascontiguousarray(self._check_batch(x))
+        out = np.empty((arr.shape[0], len(self._pairs)))
+        self._kernel.batch(arr, out)
+        return out
+
+    def evaluate_numpy(self, x: np.ndarray) -> np.ndarray:
+        """:meth:`evaluate` on the numpy reference path."""
         act = self.activations(x)
         n, n_out, n_sets = act.shape
         res = self._y.shape[1]
@@ -238,6 +334,15 @@ class MamdaniEngine:
         self, e_alpha_deg: float, e_gamma_deg: float, e_hdot_fps: float
     ) -> tuple[float, float]:
         """``(delta_t_deg, delta_e_deg)`` for one sample; bit-identical to :meth:`evaluate`."""
+        if self._kernel is not None:
+            return self._kernel.one(e_alpha_deg, e_gamma_deg, e_hdot_fps)  # type: ignore[no-any-return]
+        return self.evaluate_one_numpy(e_alpha_deg, e_gamma_deg, e_hdot_fps)
+
+    def evaluate_one_numpy(
+        self, e_alpha_deg: float, e_gamma_deg: float, e_hdot_fps: float
+    ) -> tuple[float, float]:
+        """:meth:`evaluate_one` on the numpy reference path; bit-identical to
+        :meth:`evaluate_numpy`."""
         xs = [e_alpha_deg, e_gamma_deg, e_hdot_fps]
         for i, x in enumerate(xs):
             if not math.isfinite(x):

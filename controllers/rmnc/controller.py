@@ -96,6 +96,9 @@ class MimeticController(ErrorMapController):
         self.settings = settings
         self.initial = initial
 
+    def identity(self) -> dict[str, object]:
+        return {**super().identity(), "fuzzy_backend": self.teacher.backend}
+
     def reset(self, model: VehicleModel, seed: int) -> None:
         super().reset(model, seed)
         s = self.settings

@@ -1,0 +1,20 @@
+"""The compiled kernels (issue 11); everything else about the package is in pyproject.toml.
+
+``optional=True``: where no C compiler is available the install goes on without a kernel and
+the numpy reference path flies, with a one-time warning (controllers/fuzzy/engine.py).
+``-ffp-contract=off``: no fused multiply-add, so a product followed by a sum rounds as in numpy
+on every machine (gcc contracts by default where the target has FMA, e.g. aarch64).
+"""
+
+from setuptools import Extension, setup
+
+setup(
+    ext_modules=[
+        Extension(
+            "coordland.controllers.fuzzy._mamdani",
+            sources=["controllers/fuzzy/_mamdani.c"],
+            extra_compile_args=["-O3", "-ffp-contract=off"],
+            optional=True,
+        )
+    ]
+)
