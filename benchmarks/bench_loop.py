@@ -18,7 +18,8 @@ its three adjacent measurements and the median over ``--repeats`` is printed (wi
 the best times beside it), so a machine shared with other work changes both sides alike. CPU-time ratios are
 printed too: CPU of this process plus its waited-for children, so the log writer's process
 (coordland/log/background.py) counts; they differ from the wall-clock ones by the work that runs
-beside the stepping process rather than in it.
+beside the stepping process rather than in it. "own cpu" is the stepping process's CPU alone.
+The load average at the start and the end is printed: read the ratios beside it.
 Target (issue 11): every ratio <= 1.5, and rmnc-mimetic's loop <= 2x plain rmnc's.
 
     .venv/bin/python benchmarks/bench_loop.py [--repeats 3] [--short-s 20]
@@ -53,19 +54,23 @@ DEFAULT_CONTROLLERS = ("baseline", "smc", "fuzzy", "rmnc", "rmnc-mimetic")
 @dataclass(frozen=True, slots=True)
 class Timing:
     wall_s: float
-    cpu_s: float
+    cpu_s: float  # this process and its waited-for children
+    own_cpu_s: float  # this process only (the stepping process)
 
 
-def cpu_s() -> float:
-    """CPU seconds of this process and of its waited-for children (the log writer's child)."""
+def cpu_s() -> tuple[float, float]:
+    """CPU seconds of this process and its waited-for children (the log writer's child), and
+    of this process alone."""
     t = os.times()
-    return t.user + t.system + t.children_user + t.children_system
+    own = t.user + t.system
+    return own + t.children_user + t.children_system, own
 
 
 def _timed(fn) -> tuple[Timing, object]:
-    w0, c0 = time.perf_counter(), cpu_s()
+    w0, (c0, o0) = time.perf_counter(), cpu_s()
     value = fn()
-    return Timing(time.perf_counter() - w0, cpu_s() - c0), value
+    c1, o1 = cpu_s()
+    return Timing(time.perf_counter() - w0, c1 - c0, o1 - o0), value
 
 
 def loop_run(
@@ -140,6 +145,7 @@ def main() -> None:
         raise SystemExit(f"unknown controller(s) {unknown}; valid: {', '.join(CONTROLLERS)}")
     scripts = REPO_ROOT / "scripts"
     scenario = load_scenario(resolve_scenario_path(None, scripts), scripts)
+    load_start = os.getloadavg()[0]
     rows: dict[str, list[tuple[Timing, Timing, Timing]]] = {c: [] for c in controllers}
     span_s: dict[str, float] = {}
     with tempfile.TemporaryDirectory(prefix="bench-loop-") as tmp:
@@ -163,7 +169,8 @@ def main() -> None:
                 )
     print(
         f"\nbench_loop: default scenario, 3 vehicles, logging on; window {args.short_s:g} s .. end "
-        f"of mission; {args.repeats} interleaved repeats"
+        f"of mission; {args.repeats} interleaved repeats; load average {load_start:.1f} at the "
+        f"start, {os.getloadavg()[0]:.1f} at the end ({os.cpu_count()} cores)"
     )
     print(
         "ratio: median over the repeats of (long - short) / bare, each repeat's three runs "
@@ -171,13 +178,14 @@ def main() -> None:
     )
     print(
         f"{'controller':13s} {'window s':>8s} {'bare ms/s':>9s} {'loop ms/s':>9s} "
-        f"{'ratio':>6s} {'best':>6s} {'cpu ratio':>9s}"
+        f"{'ratio':>6s} {'best':>6s} {'cpu ratio':>9s} {'own cpu':>8s}"
     )
     loop_ms: dict[str, float] = {}
     for c in controllers:
         span = span_s[c]
         wall = [(lt.wall_s - st.wall_s) / bt.wall_s for lt, st, bt in rows[c]]
         cpu = [(lt.cpu_s - st.cpu_s) / bt.cpu_s for lt, st, bt in rows[c]]
+        own = [(lt.own_cpu_s - st.own_cpu_s) / bt.own_cpu_s for lt, st, bt in rows[c]]
         loop_w = statistics.median(lt.wall_s - st.wall_s for lt, st, _ in rows[c])
         bare_w = statistics.median(bt.wall_s for _, _, bt in rows[c])
         best = (
@@ -186,7 +194,8 @@ def main() -> None:
         loop_ms[c] = 1e3 * loop_w / span
         print(
             f"{c:13s} {span:8.1f} {1e3 * bare_w / span:9.2f} {loop_ms[c]:9.2f} "
-            f"{statistics.median(wall):6.2f} {best:6.2f} {statistics.median(cpu):9.2f}"
+            f"{statistics.median(wall):6.2f} {best:6.2f} {statistics.median(cpu):9.2f} "
+            f"{statistics.median(own):8.2f}"
         )
     if "rmnc" in loop_ms and "rmnc-mimetic" in loop_ms:
         print(

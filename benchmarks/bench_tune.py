@@ -81,7 +81,8 @@ def _cpu_s() -> float:
 
 def metrics_share(config: TuneConfig) -> tuple[float, float, float, float]:
     """(flight wall s, flight CPU s, metrics-read wall s, metrics-read CPU s) of one
-    evaluation of the default candidate, flown in this process (the log read back from disk)."""
+    evaluation of the default candidate, flown in this process as an evaluation flies (the log
+    written in the same process), the log read back from disk."""
     from coordland.controllers.registry import ControllerOptions, controller_factory
     from coordland.metrics import MetricsConfig, metrics_from_file
     from coordland.runner import RunOptions, run_scenario
@@ -94,8 +95,9 @@ def metrics_share(config: TuneConfig) -> tuple[float, float, float, float]:
         out = Path(tmp) / "one.mcap"
         w0, c0 = time.perf_counter(), _cpu_s()
         run_scenario(
-            scenario, make, config.controller, RunOptions(out, duration_s=config.duration_s)
-        )
+            scenario, make, config.controller,
+            RunOptions(out, duration_s=config.duration_s, log_in_process=True),
+        )  # fmt: skip
         w1, c1 = time.perf_counter(), _cpu_s()
         metrics_from_file(out, MetricsConfig(undefined_g=FAIL_G))
         w2, c2 = time.perf_counter(), _cpu_s()
@@ -132,7 +134,10 @@ def main() -> int:
         label = f"real closed loop: {scenario.name}, 3 vehicles, {args.controller}, {limit}"
     print(f"bench_tune: {label}")
     print(f"  {args.pop} candidates: the NSGA-II initial population of seed 1 (member 0 = default)")
-    print(f"  python {sys.version.split()[0]}, {time.strftime('%Y-%m-%d %H:%M')}")
+    print(
+        f"  python {sys.version.split()[0]}, {time.strftime('%Y-%m-%d %H:%M')}, load average "
+        f"{os.getloadavg()[0]:.1f} ({os.cpu_count()} cores)"
+    )
 
     if not args.synthetic:
         shares = [metrics_share(config) for _ in range(2)]
@@ -164,6 +169,7 @@ def main() -> int:
         f"  Dask task start-up: fresh interpreter {fresh_s:.2f} s, reused zygote {startup_s:.3f} s"
     )
 
+    print(f"  load average at the end: {os.getloadavg()[0]:.1f}")
     budget = PAPER_POP_SIZE * PAPER_N_GEN
     t_eval = per_eval[1]
     one_core_s = budget * t_eval

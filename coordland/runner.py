@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import contextlib
 import functools
+import gc
 import json
 import math
 import os
@@ -232,8 +233,26 @@ def run_scenario(
     options: RunOptions,
 ) -> RunResult:
     """Fly a scenario to its end and write its MCAP log to ``options.out_path``."""
-    with _quiet_stdout(), single_blas_thread():  # serial loop, small matrices (coordland/blas.py)
-        return _run_scenario(scenario, make_controller, controller_name, options)
+    with _quiet_stdout(), single_blas_thread(), _heap_frozen():  # (coordland/blas.py: serial
+        return _run_scenario(scenario, make_controller, controller_name, options)  # loop)
+
+
+@contextlib.contextmanager
+def _heap_frozen() -> Iterator[None]:
+    """Keep the objects that exist before the run (the imported modules of numpy, pandas,
+    scipy, JSBSim: about 90 000 tracked objects) out of the garbage collector's full
+    collections while it flies (``gc.freeze``), and give them back afterwards. One full
+    collection over them took 87 ms of a 2.6 s fuzzy mission (issue 11); in a forked batch
+    child it would also copy every page it touches. A caller that froze its heap already
+    keeps it frozen."""
+    if gc.get_freeze_count():
+        yield
+        return
+    gc.freeze()
+    try:
+        yield
+    finally:
+        gc.unfreeze()
 
 
 def _run_scenario(
