@@ -16,6 +16,7 @@ import zlib
 from collections.abc import Container, Iterable
 from dataclasses import dataclass, field
 from io import BytesIO
+from itertools import chain
 from operator import itemgetter
 from pathlib import Path
 from typing import Any
@@ -427,8 +428,21 @@ def _table(
         if len(floats) > 1 and rows and all(map(key_order.__eq__, map(tuple, rows))):
             # every row has exactly the fields, in order (what the writer writes): the float
             # columns in one conversion; null -> NaN, as below
-            pick = itemgetter(*floats)
-            matrix = np.array([pick(tuple(row.values())) for row in rows], dtype=np.float64)
+            matrix = None
+            if all(kind in (float, bool) for kind in fields.values()):
+                # every value of every row through one iterator (about 4x faster than a
+                # tuple per row); a null (None) makes it refuse, then the rows as below
+                try:
+                    flat = np.fromiter(
+                        chain.from_iterable(map(dict.values, rows)), dtype=np.float64,
+                        count=len(rows) * len(names),
+                    )  # fmt: skip
+                    matrix = flat.reshape(len(rows), len(names))[:, floats]
+                except TypeError:
+                    matrix = None
+            if matrix is None:
+                pick = itemgetter(*floats)
+                matrix = np.array([pick(tuple(row.values())) for row in rows], dtype=np.float64)
             for j, i in enumerate(floats):
                 columns[names[i]] = matrix[:, j]
         for name, kind in fields.items():

@@ -76,6 +76,30 @@ def test_tables_have_the_field_columns_and_values(tmp_path: Path) -> None:
     ]
 
 
+def test_state_table_with_nulls_reads_nan(tmp_path: Path) -> None:
+    """A non-finite float is written as null: the table has NaN there (the reader's fast
+    conversion refuses a null and falls back to the row-by-row one) and every other value."""
+    rng = random.Random(3)
+    rows = [state_row(k / 40.0, rng) for k in range(30)]
+    floats = [i for i, kind in enumerate(STATE_FIELDS.values()) if kind is float]
+    rows[7][floats[5]] = math.nan
+    rows[12][floats[-1]] = math.inf
+    path = tmp_path / "run.mcap"
+    with RunLogWriter(path, vehicles=("a1",), metadata={}) as log:
+        for row in rows:
+            log.state("a1", float(row[0]), row)
+    state = read_run(path).state["a1"]
+    for i, (name, kind) in enumerate(STATE_FIELDS.items()):
+        got = state[name].tolist()
+        expected = [row[i] for row in rows]
+        if kind is float:
+            expected = [x if math.isfinite(x) else math.nan for x in expected]
+            assert np.array_equal(np.array(got), np.array(expected), equal_nan=True), name
+        else:
+            assert got == expected, name
+    assert math.isnan(state.iloc[7, floats[5]]) and math.isnan(state.iloc[12, floats[-1]])
+
+
 def test_rows_are_sorted_by_log_time(tmp_path: Path) -> None:
     path = tmp_path / "unsorted.mcap"
     rng = random.Random(1)
