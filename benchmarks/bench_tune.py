@@ -30,7 +30,7 @@ from collections import Counter
 from pathlib import Path
 
 from coordland import zygote
-from coordland.batch import isolated_call
+from coordland.batch import isolated_call, run_batch
 from coordland.paths import jsbsim_root
 from coordland.tuning.config import PAPER_N_GEN, PAPER_POP_SIZE, TuneConfig
 from coordland.tuning.driver import tune
@@ -59,6 +59,20 @@ def start_up_s(controller: str, evaluator: Evaluator) -> tuple[float, float]:
         zygote.isolated_call(evaluator, jobs[3], 3, 120.0)
         warm = time.perf_counter() - t0
     return fresh, warm
+
+
+def warm_forkserver(controller: str, evaluator: Evaluator) -> float:
+    """Seconds to start the local batch's forkserver with tune()'s preload list (through one
+    evaluation that fails at once: no such scenario)."""
+    space = parameter_space(controller)
+    preload = ("coordland.tuning.driver", type(evaluator).__module__,
+               *getattr(evaluator, "preload", ()))  # fmt: skip
+    with tempfile.TemporaryDirectory(prefix="bench-tune-") as tmp:
+        job = EvalJob(controller, tuple(space.default), str(Path(tmp) / "missing.toml"), 1,
+                      str(Path(tmp) / "w.mcap"), str(space.base_params))  # fmt: skip
+        t0 = time.perf_counter()
+        run_batch(evaluator, [job], workers=1, timeout_s=120.0, preload=preload)
+        return time.perf_counter() - t0
 
 
 def measure(
@@ -147,6 +161,11 @@ def main() -> int:
             f"{mw:.2f} s ({mc:.2f} s CPU) = {100 * mw / fw:.0f} % of the flight "
             f"({100 * mc / fc:.0f} % by CPU; target <= 10 %)"
         )
+    # the batch's forkserver (coordland/batch.py) starts once per process, preloading what an
+    # evaluation imports: start it here, with the preload list tune() gives it, so the
+    # figures below are per evaluation (the paper's budget pays it once, not per evaluation)
+    warm_s = warm_forkserver(args.controller, evaluator)
+    print(f"  batch forkserver start (once per process, not in the figures below): {warm_s:.2f} s")
     per_eval: dict[int, float] = {}
     for workers in (1, 2):
         wall, eval_s, reasons = measure(config, evaluator, workers)
