@@ -72,6 +72,9 @@ class CoordinationConfig:
     flare_k_h_per_s: float = 0.5  # height error -> sink-rate correction in the flare
     flare_max_sink_fps: float = 3.0  # catch-up sink bound at the ground (grows by h/tau above)
     flare_lead_s: float = 1.0  # the profile's rate this far ahead (the controllers' lag)
+    #: the lead grows from 0 at flare entry to flare_lead_s over this time (0: at once), so
+    #: the command is continuous at entry instead of stepping by the lead's share
+    flare_lead_ramp_s: float = 0.0
     #: a neighbour's touchdown time further than this from the own prediction is not counted
     #: (a vehicle with a failed actuator, off its schedule or down, must not drag the team)
     flare_accept_s: float = 3.0
@@ -111,6 +114,7 @@ class CoordinationConfig:
             "k_v",
             "freeze_below_ft",
             "flare_lead_s",
+            "flare_lead_ramp_s",
             "flare_accept_s",
         ):
             if not getattr(self, key) >= 0:
@@ -200,6 +204,8 @@ class FlareTarget:
     k_h_per_s: float
     max_sink_fps: float
     lead_s: float
+    entry_t_s: float = -math.inf  # when this vehicle latched (flare entry), s
+    lead_ramp_s: float = 0.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -399,5 +405,5 @@ class Coordinator:
         )
         return FlareTarget(
             t_td, tau, cfg.flare_sink_td_fps, cfg.flare_k_h_per_s,
-            cfg.flare_max_sink_fps, cfg.flare_lead_s,
+            cfg.flare_max_sink_fps, cfg.flare_lead_s, t_s, cfg.flare_lead_ramp_s,
         )  # fmt: skip

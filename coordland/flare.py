@@ -73,9 +73,13 @@ def flare_hdot_cmd(
     k_h_per_s: float,
     max_sink_fps: float,
     lead_s: float = 0.0,
+    entry_t_s: float = -math.inf,
+    lead_ramp_s: float = 0.0,
 ) -> float:
     """The altitude-rate command of the coordinated flare at time t (see the module doc)."""
     s = t_td_s - t_s
+    if lead_ramp_s > 0.0:  # the lead fades in from the flare entry
+        lead_s *= min(1.0, max(0.0, (t_s - entry_t_s) / lead_ramp_s))
     h_ref = flare_reference(s, tau_s, sink_td_fps)[0]
     hdot_ref = flare_reference(s - lead_s, tau_s, sink_td_fps)[1]
     h = max(0.0, gear_h_ft)

@@ -142,7 +142,8 @@ def coordinated_flare_hdot(raw: list[float], target: FlareTarget) -> float:
     """The coordinated flare's altitude-rate command at this step (coordland/flare.py)."""
     return flare_hdot_cmd(
         raw[V.I_T], target.t_td_s, raw[V.I_GEAR_H], target.tau_s, target.sink_td_fps,
-        target.k_h_per_s, target.max_sink_fps, target.lead_s,
+        target.k_h_per_s, target.max_sink_fps, target.lead_s, target.entry_t_s,
+        target.lead_ramp_s,
     )  # fmt: skip
 
 

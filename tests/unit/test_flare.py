@@ -177,3 +177,40 @@ def test_a_vehicle_that_is_down_broadcasts_no_schedule() -> None:
     msg = g[0].received["a2"]
     assert msg is not None and math.isnan(msg.t_td_s)
     assert g[1].flare is None
+
+
+def test_a_lead_ramp_makes_the_command_continuous_at_flare_entry() -> None:
+    """The story: the lead L asks for the profile's rate L seconds ahead from the first flare
+    step, so the command stepped at entry (calm air, default scenario: -10.2 -> -7.6 ft/s) and
+    the airborne load factor peaked there (|n_z - 1| 0.21-0.27 g against 0.11-0.14 g with the
+    own flare). ``flare_lead_ramp_s`` fades the lead in from entry."""
+    tau = flare_tau_s(H_F, VX_FPS, TAN_GS, 2.0)
+    t_td, entry = 6.0, 0.0
+    h, _ = flare_reference(t_td - entry, tau, 2.0)
+    no_lead = flare_hdot_cmd(entry, t_td, h, tau, 2.0, 0.5, 3.0, 0.0)
+    stepped = flare_hdot_cmd(entry, t_td, h, tau, 2.0, 0.5, 3.0, 1.0)
+    ramped = flare_hdot_cmd(entry, t_td, h, tau, 2.0, 0.5, 3.0, 1.0, entry, 1.0)
+    assert stepped - no_lead > 1.0  # the step the ramp removes
+    assert ramped == pytest.approx(no_lead)
+    # half-way through the ramp: half the lead; after it: the full lead
+    h2, _ = flare_reference(t_td - 0.5, tau, 2.0)
+    half = flare_hdot_cmd(0.5, t_td, h2, tau, 2.0, 0.5, 3.0, 1.0, entry, 1.0)
+    assert half == pytest.approx(flare_hdot_cmd(0.5, t_td, h2, tau, 2.0, 0.5, 3.0, 0.5))
+    h3, _ = flare_reference(t_td - 2.0, tau, 2.0)
+    full = flare_hdot_cmd(2.0, t_td, h3, tau, 2.0, 0.5, 3.0, 1.0, entry, 1.0)
+    assert full == pytest.approx(flare_hdot_cmd(2.0, t_td, h3, tau, 2.0, 0.5, 3.0, 1.0))
+
+
+def test_the_latched_target_carries_the_entry_time_and_the_ramp() -> None:
+    cfg = coordination_from_table({"flare_lead_ramp_s": 1.5}, NAMES)
+    assert cfg.flare_lead_ramp_s == 1.5
+    _, _, coord = fly_flare(cfg, [60.0, 68.0, 76.0])
+    entries = []
+    for target in coord.flare_targets:
+        assert target is not None and target.lead_ramp_s == 1.5
+        entries.append(target.entry_t_s)
+    # a1 reaches the flare height first (30 ft below its start on the glide path), a3 last
+    assert entries == sorted(entries) and entries[0] > 0.0
+    assert entries[0] == pytest.approx(30.0 / (VX_FPS * TAN_GS), abs=0.06)
+    with pytest.raises(InputError, match="flare_lead_ramp_s must be >= 0"):
+        coordination_from_table({"flare_lead_ramp_s": -1.0}, NAMES)
