@@ -15,6 +15,12 @@ setup(
             sources=["controllers/fuzzy/_mamdani.c"],
             extra_compile_args=["-O3", "-ffp-contract=off"],
             optional=True,
-        )
+        ),
+        Extension(
+            "coordland.controllers.rmnc._rough",
+            sources=["controllers/rmnc/_rough.c"],
+            extra_compile_args=["-O3", "-ffp-contract=off"],
+            optional=True,
+        ),
     ]
 )

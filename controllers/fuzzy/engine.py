@@ -38,15 +38,14 @@ True
 
 from __future__ import annotations
 
-import importlib
 import math
-import warnings
 from importlib import resources
 from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
 
+from coordland.controllers import compiled
 from coordland.controllers.fuzzy.spec import (
     INPUT_LABELS,
     INPUT_NAMES,
@@ -81,20 +80,9 @@ BACKENDS: tuple[str, ...] = ("auto", "compiled", "numpy")
 KERNEL_VERSION = 1
 
 
-def _load_kernel() -> tuple[Any, str]:
-    """(the compiled module, "") or (None, why it cannot be used)."""
-    try:
-        _mamdani = importlib.import_module("coordland.controllers.fuzzy._mamdani")
-    except ImportError as exc:
-        return None, f"not built ({exc})"
-    version = getattr(_mamdani, "KERNEL_VERSION", None)
-    if version != KERNEL_VERSION:
-        return None, f"stale build (kernel version {version}, this engine needs {KERNEL_VERSION})"
-    return _mamdani, ""
-
-
-_kernel_module, _kernel_problem = _load_kernel()
-_warned_fallback = False
+_kernel_module, _kernel_problem = compiled.load(
+    "coordland.controllers.fuzzy._mamdani", KERNEL_VERSION
+)
 
 
 def kernel_status() -> str:
@@ -192,10 +180,18 @@ class MamdaniEngine:
         self._lo_t = tuple(float(x) for x in self._lo)
         self._hi_t = tuple(float(x) for x in self._hi)
         self._buf1 = np.empty((n_out * n_sets, res))
-        self._kernel = self._make_kernel(backend, [len(o.sets) for o in spec.outputs])
+        self._backend_asked = backend
+        self._kernel = self._make_kernel(backend)
 
-    def _make_kernel(self, backend: str, sets_per_output: list[int]) -> Any:
-        global _warned_fallback
+    def __getstate__(self) -> dict[str, Any]:
+        # the compiled kernel is not picklable: rebuilt from the arrays on unpickling
+        return {k: v for k, v in self.__dict__.items() if k != "_kernel"}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._kernel = self._make_kernel(self._backend_asked)
+
+    def _make_kernel(self, backend: str) -> Any:
         if backend == "numpy":
             return None
         if _kernel_module is None:
@@ -203,15 +199,7 @@ class MamdaniEngine:
                 raise InputError(
                     f"fuzzy engine backend 'compiled': the kernel is {_kernel_problem}"
                 )
-            if not _warned_fallback:
-                _warned_fallback = True
-                warnings.warn(
-                    f"coordland: the compiled fuzzy kernel is {_kernel_problem}; the numpy engine "
-                    "flies instead (same inference, about 10x slower per call; `make setup` "
-                    "builds the kernel)",
-                    RuntimeWarning,
-                    stacklevel=3,
-                )
+            compiled.warn_fallback("fuzzy kernel", _kernel_problem, "about 10x slower per call")
             return None
         # per rule (in the reduceat order), its (output, set) slot
         slots = np.repeat(self._r_slots, np.diff(np.r_[self._r_starts, self._r_first.size]))
@@ -221,7 +209,8 @@ class MamdaniEngine:
             self._gin.tobytes(), self._lo.tobytes(), self._hi.tobytes(),
             np.ascontiguousarray(self._c).tobytes(), np.ascontiguousarray(self._k).tobytes(),
             self._r_first.astype(i32).tobytes(), self._r_second.astype(i32).tobytes(),
-            slots.astype(i32).tobytes(), np.array(sets_per_output, dtype=i32).tobytes(),
+            slots.astype(i32).tobytes(),
+            np.array([len(o.sets) for o in self._spec.outputs], dtype=i32).tobytes(),
             self._sign.tobytes(), np.ascontiguousarray(self._m).tobytes(), self._y.tobytes(),
             InputError, INPUT_NAMES,
         )  # fmt: skip

@@ -2,7 +2,8 @@
 
 - :class:`RmncController` flies a trained rough network (weights file from ``coordland train``):
   the same three errors in, (δT, δe) out, on the same trim + augmentation structure as the fuzzy
-  teacher (controllers/error_map.py), evaluated by the numpy forward pass (no torch per step, no
+  teacher (controllers/error_map.py), evaluated by the compiled forward pass
+  (controllers/rmnc/_rough.c; the numpy one where it is not built; no torch per step, no
   fuzzy engine: nothing of the teacher is built). Its inputs are clipped to the box the teacher
   clips to (``input_box`` in the weights file's training record, the teacher's universes divided
   by its input gains), so outside the trained region the network sees what the teacher saw.
@@ -53,6 +54,7 @@ class RmncController(ErrorMapController):
         super().__init__(augmentation)
         self.net = net
         self._box = input_box(net)
+        self._forward = net.clipped_forward_one(self._box)  # clip and forward in one call
         self._sha = net.weights_sha256()
         self._file = weights_file
 
@@ -62,12 +64,7 @@ class RmncController(ErrorMapController):
     def _map(
         self, e_alpha_deg: float, e_gamma_deg: float, e_hdot_fps: float
     ) -> tuple[float, float]:
-        if self._box is not None:
-            (a0, a1), (g0, g1), (h0, h1) = self._box
-            e_alpha_deg = min(max(e_alpha_deg, a0), a1)
-            e_gamma_deg = min(max(e_gamma_deg, g0), g1)
-            e_hdot_fps = min(max(e_hdot_fps, h0), h1)
-        return self.net.forward_one(e_alpha_deg, e_gamma_deg, e_hdot_fps)
+        return self._forward(e_alpha_deg, e_gamma_deg, e_hdot_fps)
 
 
 @dataclass(frozen=True, slots=True)

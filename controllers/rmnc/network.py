@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal, cast, get_args
@@ -31,6 +31,7 @@ from typing import Any, Literal, cast, get_args
 import numpy as np
 from numpy.typing import NDArray
 
+from coordland.controllers import compiled
 from coordland.errors import InputError
 
 Activation = Literal["tanh", "sigmoid"]
@@ -45,6 +46,10 @@ INPUT_NAMES: tuple[str, ...] = ("e_alpha_deg", "e_gamma_deg", "e_hdot_fps")
 OUTPUT_NAMES: tuple[str, ...] = ("delta_T_deg", "delta_e_deg")
 
 FloatArray = NDArray[np.float64]
+
+#: The constructor layout of controllers/rmnc/_rough.c this module speaks (its KERNEL_VERSION).
+KERNEL_VERSION = 1
+_kernel_module, _kernel_problem = compiled.load("coordland.controllers.rmnc._rough", KERNEL_VERSION)
 
 
 @dataclass(frozen=True, slots=True)
@@ -278,6 +283,7 @@ class RoughNet:
     _b: FloatArray = field(init=False, repr=False)
     _w2: FloatArray = field(init=False, repr=False)
     _b2: FloatArray = field(init=False, repr=False)
+    _kernel: Any = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         cfg = self.config
@@ -315,6 +321,40 @@ class RoughNet:
             w2 = 0.5 * w2
         object.__setattr__(self, "_w2", np.ascontiguousarray(w2))
         object.__setattr__(self, "_b2", params["b2"] * out_s)
+        object.__setattr__(self, "_kernel", self._make_kernel())
+
+    def _make_kernel(self, box: tuple[tuple[float, float], ...] | None = None) -> Any:
+        """The compiled one-sample forward pass (controllers/rmnc/_rough.c), or None where it
+        is not built or the layout is not 3 in, 2 out (numpy then, with one warning). With
+        ``box`` ((lo, hi) per input) it clips its inputs to the box first."""
+        cfg = self.config
+        if cfg.n_inputs != 3 or cfg.n_outputs != 2:
+            return None
+        if _kernel_module is None:
+            compiled.warn_fallback("rough-network kernel", _kernel_problem, "a few us per call")
+            return None
+        weighted = cfg.combination == "weighted"
+        beta = np.asarray(self.params["beta"]) if weighted else np.empty(0)
+        return _kernel_module.Net(
+            cfg.n_hidden, cfg.n_outputs, cfg.activation == "tanh", weighted,
+            self._a.tobytes(), self._b.tobytes(), self._w2.tobytes(), self._b2.tobytes(),
+            np.ascontiguousarray(beta, dtype=np.float64).tobytes(),
+            *([] if box is None else [np.array([lo for lo, _ in box]).tobytes(),
+                                      np.array([hi for _, hi in box]).tobytes()]),
+        )  # fmt: skip
+
+    def __getstate__(self) -> dict[str, Any]:
+        # the compiled kernel is not picklable: rebuilt from the arrays on unpickling
+        return {k: v for k, v in self.__dict__.items() if k != "_kernel"}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        object.__setattr__(self, "_kernel", self._make_kernel())
+
+    @property
+    def backend(self) -> str:
+        """Which path :meth:`forward_one` flies: ``"compiled"`` or ``"numpy"``."""
+        return "compiled" if self._kernel is not None else "numpy"
 
     def weights_sha256(self) -> str:
         """Identifies the network that flies: layout, scales and every explicit array (float64,
@@ -349,7 +389,43 @@ class RoughNet:
     def forward_one(
         self, e_alpha_deg: float, e_gamma_deg: float, e_hdot_fps: float
     ) -> tuple[float, float]:
-        """One sample, no validation: (delta_T_deg, delta_e_deg). Needs n_inputs=3, n_outputs=2."""
+        """One sample, no validation: (delta_T_deg, delta_e_deg). Needs n_inputs=3, n_outputs=2.
+
+        The compiled kernel where it is built (:attr:`backend`), else :meth:`forward_one_numpy`;
+        the two differ by rounding only (tests/unit/test_rough_kernel.py)."""
+        if self._kernel is not None:
+            return self._kernel.one(e_alpha_deg, e_gamma_deg, e_hdot_fps)  # type: ignore[no-any-return]
+        return self.forward_one_numpy(e_alpha_deg, e_gamma_deg, e_hdot_fps)
+
+    def clipped_forward_one(
+        self, box: tuple[tuple[float, float], ...] | None
+    ) -> Callable[[float, float, float], tuple[float, float]]:
+        """``f(e_alpha_deg, e_gamma_deg, e_hdot_fps)``: :meth:`forward_one` of the inputs clipped
+        to ``box`` ((lo, hi) per input, as ``min(max(x, lo), hi)``; None: no clipping), the clip
+        inside the compiled kernel where it is built."""
+        if box is None:
+            return self.forward_one
+        kernel = self._make_kernel(box) if self._kernel is not None else None
+        if kernel is not None:
+            return kernel.one  # type: ignore[no-any-return]
+        (a0, a1), (g0, g1), (h0, h1) = box
+        one = self.forward_one_numpy
+
+        def clipped(
+            e_alpha_deg: float, e_gamma_deg: float, e_hdot_fps: float
+        ) -> tuple[float, float]:
+            return one(
+                min(max(e_alpha_deg, a0), a1),
+                min(max(e_gamma_deg, g0), g1),
+                min(max(e_hdot_fps, h0), h1),
+            )
+
+        return clipped
+
+    def forward_one_numpy(
+        self, e_alpha_deg: float, e_gamma_deg: float, e_hdot_fps: float
+    ) -> tuple[float, float]:
+        """:meth:`forward_one` in numpy, from the same folded arrays (the reference)."""
         n = self._a @ np.array((e_alpha_deg, e_gamma_deg, e_hdot_fps)) + self._b
         f = np.tanh(n) if self.config.activation == "tanh" else 0.5 * (1.0 + np.tanh(0.5 * n))
         h = self.config.n_hidden

@@ -19,6 +19,7 @@ import warnings
 import numpy as np
 import pytest
 
+from coordland.controllers import compiled
 from coordland.controllers.fuzzy import engine as engine_module
 from coordland.controllers.fuzzy.engine import (
     MamdaniEngine,
@@ -160,7 +161,7 @@ def test_unknown_backend_is_an_input_error() -> None:
 def test_without_the_kernel_numpy_flies_with_one_warning(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(engine_module, "_kernel_module", None)
     monkeypatch.setattr(engine_module, "_kernel_problem", "not built (test)")
-    monkeypatch.setattr(engine_module, "_warned_fallback", False)
+    monkeypatch.setattr(compiled, "_warned", set())
     spec = load_default_spec()
     with pytest.warns(RuntimeWarning, match=r"compiled fuzzy kernel is not built \(test\)"):
         first = MamdaniEngine(spec)
@@ -180,5 +181,5 @@ def test_a_stale_build_is_refused(monkeypatch: pytest.MonkeyPatch) -> None:
         KERNEL_VERSION = 0
 
     monkeypatch.setitem(sys.modules, "coordland.controllers.fuzzy._mamdani", Old)
-    module, problem = engine_module._load_kernel()
+    module, problem = compiled.load("coordland.controllers.fuzzy._mamdani", 1)
     assert module is None and "stale build" in problem

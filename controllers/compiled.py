@@ -1,0 +1,42 @@
+"""Loading the compiled kernels (issue 11), with the numpy path as the fallback.
+
+``setup.py`` builds them (``make setup``): ``controllers/fuzzy/_mamdani.c`` (the Mamdani
+inference) and ``controllers/rmnc/_rough.c`` (the rough network's one-sample forward pass). Each
+has a numpy reference implementation beside it that tests compare it with. Where a kernel is
+not built (no compiler; the extensions are optional) or is a stale build of another version,
+:func:`load` says why and the numpy path flies; :func:`warn_fallback` warns once per kernel
+per process.
+"""
+
+from __future__ import annotations
+
+import importlib
+import warnings
+from typing import Any
+
+_warned: set[str] = set()
+
+
+def load(module: str, version: int) -> tuple[Any, str]:
+    """(the compiled module, "") or (None, why it cannot be used)."""
+    try:
+        mod = importlib.import_module(module)
+    except ImportError as exc:
+        return None, f"not built ({exc})"
+    found = getattr(mod, "KERNEL_VERSION", None)
+    if found != version:
+        return None, f"a stale build (kernel version {found}, this code needs {version})"
+    return mod, ""
+
+
+def warn_fallback(what: str, problem: str, slower: str) -> None:
+    """One RuntimeWarning per ``what`` per process: the compiled ``what`` is ``problem``."""
+    if what in _warned:
+        return
+    _warned.add(what)
+    warnings.warn(
+        f"coordland: the compiled {what} is {problem}; the numpy path flies instead (same "
+        f"result within the tested tolerance, {slower}; `make setup` builds the kernel)",
+        RuntimeWarning,
+        stacklevel=4,
+    )
