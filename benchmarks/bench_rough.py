@@ -5,8 +5,9 @@ Usage: .venv/bin/python benchmarks/bench_rough.py [--samples 20000] [--hidden 16
 
 From one run, prints
 
-1. ``RoughNet.forward_one`` (numpy, one sample) in microseconds per call, the float64 torch
-   forward of one sample per call (one thread, no autograd) and their ratio;
+1. ``RoughNet.forward_one`` (one sample; the compiled kernel controllers/rmnc/_rough.c where it
+   is built), ``RoughNet.forward_one_numpy`` and the float64 torch forward of one sample (one
+   thread, no autograd), in microseconds per call, and the ratios;
 2. ``train_lm`` on ``--samples`` samples (uniform over the fuzzy universes) of a smooth synthetic
    teacher (tanh/sin of the three inputs, outputs of tens of degrees) or, with ``--teacher
    fuzzy``, of the Mamdani teacher of controllers/fuzzy/engine.py with its default spec: wall time, epochs, seconds per epoch, Jacobian samples,
@@ -76,18 +77,18 @@ def main() -> None:
     # 1. forward passes
     theta = init_raw(cfg, rng)
     net = net_from_raw(theta, cfg, IN_SCALE, np.array([20.0, 20.0]))
-    us_np = best_us(lambda: net.forward_one(1.0, -0.5, 3.0))
+    us_c = best_us(lambda: net.forward_one(1.0, -0.5, 3.0))
+    us_np = best_us(lambda: net.forward_one_numpy(1.0, -0.5, 3.0))
     params = torch_unflatten(torch.as_tensor(theta), cfg)
     xt = torch.tensor([[1.0, -0.5, 3.0]], dtype=torch.float64)
     in_t, out_t = torch.as_tensor(IN_SCALE), torch.tensor([20.0, 20.0], dtype=torch.float64)
     with torch.no_grad():
         us_t = best_us(lambda: torch_forward(params, xt, cfg, input_scale=in_t, output_scale=out_t))
     print(f"layout {cfg.to_dict()}, {cfg.n_params} parameters")
-    print(f"forward, one sample: numpy forward_one {us_np:.1f} us/call, torch {us_t:.1f} us/call, "
-          f"torch/numpy = {us_t / us_np:.1f}")  # fmt: skip
-    print(
-        f"  40 Hz x 3 vehicles = 120 calls/s -> {120 * us_np / 1e3:.2f} ms of CPU per simulated s"
-    )
+    print(f"forward, one sample: forward_one ({net.backend}) {us_c:.2f} us/call, forward_one_numpy "
+          f"{us_np:.1f} us/call, torch {us_t:.1f} us/call; numpy/forward_one = {us_np / us_c:.1f}, "
+          f"torch/forward_one = {us_t / us_c:.1f}")  # fmt: skip
+    print(f"  40 Hz x 3 vehicles = 120 calls/s -> {120 * us_c / 1e3:.3f} ms of CPU per simulated s")
 
     # 2. LM training
     x = rng.uniform(-1.0, 1.0, (args.samples, 3)) * IN_SCALE

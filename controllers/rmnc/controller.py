@@ -72,8 +72,13 @@ class MimeticSettings:
     """Online learning and hand-over settings of the mimetic mode."""
 
     n_hidden: int = 10
-    window: int = 800  # samples kept (20 s at 40 Hz)
-    update_every: int = 20  # one LM round every 0.5 s
+    # samples kept: 400 = 10 s at 40 Hz since issue 11 (was 800 = 20 s) ...
+    window: int = 400
+    update_every: int = 20  # one LM round every 0.5 s ...
+    # ... of this many LM iterations: 1 since issue 11 (was 2). Together: 0.45x the learner's
+    # cost per step, the a-priori mimic error as before (benchmarks/bench_mimetic.py,
+    # docs/rmnc.md "Cost of the online learner")
+    lm_iterations: int = 1
     threshold_rms_frac: float = 0.02  # hand over below 2 % of each output's range ...
     hold_s: float = 10.0  # ... held for 10 s
 
@@ -104,7 +109,7 @@ class MimeticController(ErrorMapController):
         )
         self.learner = MimeticLearner(
             config, window=s.window, update_every=s.update_every, threshold_rms_frac=s.threshold_rms_frac,
-            hold_s=s.hold_s, initial=self.initial, seed=seed,
+            hold_s=s.hold_s, lm_iterations=s.lm_iterations, initial=self.initial, seed=seed,
         )  # fmt: skip
 
     def _map(

@@ -138,6 +138,111 @@ def forward_jacobian_t(
     return y, jt.reshape(theta.shape[0], n_o * m)
 
 
+_NE_LAYOUTS: dict[RoughNetConfig, tuple[np.ndarray, tuple[np.ndarray, np.ndarray], list]] = {}
+
+
+def _ne_layout(config: RoughNetConfig):  # type: ignore[no-untyped-def]
+    """Index arrays of :func:`normal_equations` for one layout (built once, then cached): the
+    neuron of each hidden row, the (row, column) index of the hidden block into W2'W2, and per
+    output its parameters' indices and their block."""
+    got = _NE_LAYOUTS.get(config)
+    if got is not None:
+        return got
+    n_h, n_i, n_o = config.n_hidden, config.n_inputs, config.n_outputs
+    weighted = config.combination == "weighted"
+    nj = np.concatenate(
+        [np.repeat(np.arange(n_h), n_i)] * 2 + [np.arange(n_h)] * (3 if weighted else 2)
+    )
+    n_hid = nj.size
+    out_idx = []
+    for k in range(n_o):
+        idx = np.r_[n_hid + k * n_h : n_hid + (k + 1) * n_h, n_hid + n_o * n_h + k]
+        out_idx.append((idx, np.ix_(idx, idx)))
+    got = (nj, (nj[:, None], nj[None, :]), out_idx)
+    _NE_LAYOUTS[config] = got
+    return got
+
+
+def normal_equations(
+    theta: FloatArray, xn: FloatArray, yn: FloatArray, config: RoughNetConfig
+) -> tuple[FloatArray, FloatArray, float]:
+    """``(J'J, J'e, e'e)`` of the LM step at ``theta`` on the samples (xn, yn), with J the
+    Jacobian of :func:`forward_jacobian_t` and e = yn - y(theta), without forming J.
+
+    Every row of J for a hidden-layer parameter p (of neuron j(p)) is, for output k and sample
+    i, ``W2[k, j(p)] * s_p(i)`` with s_p independent of k; a W2[k, j] row is ``h_j(i)`` on
+    output k and 0 on the others, a b2[k] row 1 on output k. So with Z the (hidden rows, h, 1)
+    by samples matrix, G = Z Z' (one product over m samples instead of n_outputs * m, on about
+    90 rows instead of 102 for H = 10), J'J = (W2'W2)[j(p), j(q)] * G[p, q] on the hidden block,
+    W2[k, j(p)] * G[p, .] against output k's (W2[k, :], b2[k]), and G's (h, 1) block on each
+    output's own diagonal block. Same matrix as ``jt @ jt.T`` up to rounding (tested to 1e-12
+    relative in tests/unit/test_mimetic_jacobian.py); 3-4x faster for the mimetic window.
+    """
+    raw = unflatten(theta, config)
+    m, n_h, n_i = xn.shape[0], config.n_hidden, config.n_inputs
+    sd_w = np.logaddexp(0.0, raw["D_W"])
+    sd_b = np.logaddexp(0.0, raw["D_b"])
+    sig_dw = 0.5 * (1.0 + np.tanh(0.5 * raw["D_W"]))  # softplus' = sigmoid
+    sig_db = 0.5 * (1.0 + np.tanh(0.5 * raw["D_b"]))
+    xt = np.ascontiguousarray(xn.T)  # (n_i, m)
+    nu = (raw["W_L"] + sd_w) @ xt + (raw["b_L"] + sd_b)[:, None]  # (H, m): samples innermost
+    nl = raw["W_L"] @ xt + raw["b_L"][:, None]
+    if config.activation == "tanh":
+        fu, fl = np.tanh(nu), np.tanh(nl)
+        du, dl = 1.0 - fu * fu, 1.0 - fl * fl
+    else:
+        fu, fl = 0.5 * (1.0 + np.tanh(0.5 * nu)), 0.5 * (1.0 + np.tanh(0.5 * nl))
+        du, dl = fu * (1.0 - fu), fl * (1.0 - fl)
+    weighted = config.combination == "weighted"
+    if not weighted:
+        h = 0.5 * (fu + fl)
+        gu, gl = 0.5 * du, 0.5 * dl
+    else:
+        beta = (0.5 * (1.0 + np.tanh(0.5 * raw["b_beta"])))[:, None]
+        upper_is_u = fu >= fl
+        hi, lo = np.where(upper_is_u, fu, fl), np.where(upper_is_u, fl, fu)
+        h = beta * hi + (1.0 - beta) * lo
+        cu = np.where(upper_is_u, beta, 1.0 - beta)
+        gu, gl = cu * du, (1.0 - cu) * dl
+    w2 = raw["W2"]  # (o, H)
+    # Z: rows in raw_shapes order up to W2 (W_L, D_W, b_L, D_b[, b_beta]), then h, then ones
+    hi_n = n_h * n_i
+    n_hid = 2 * hi_n + (3 if weighted else 2) * n_h
+    z = np.empty((n_hid + n_h + 1, m))
+    g_sum = np.add(gu, gl, out=z[2 * hi_n : 2 * hi_n + n_h])  # b_L rows
+    np.multiply(g_sum[:, None, :], xt[None], out=z[:hi_n].reshape(n_h, n_i, m))  # W_L
+    np.multiply(
+        (gu[:, None, :] * sig_dw[:, :, None]), xt[None], out=z[hi_n : 2 * hi_n].reshape(n_h, n_i, m)
+    )  # D_W
+    off = 2 * hi_n + n_h
+    np.multiply(gu, sig_db[:, None], out=z[off : off + n_h])  # D_b
+    if weighted:
+        np.multiply(hi - lo, beta * (1.0 - beta), out=z[off + n_h : off + 2 * n_h])  # b_beta
+    z[n_hid : n_hid + n_h] = h
+    z[n_hid + n_h] = 1.0
+    y = (w2 @ h + raw["b2"][:, None]).T  # (m, o)
+    e = np.ascontiguousarray((yn - y).T)  # (o, m)
+    g = np.dot(z, z.T)  # symmetric rank-m update (BLAS syrk)
+    q = z @ e.T  # (rows, o)
+    nj, hid_block, out_idx = _ne_layout(config)
+    wj = w2[:, nj]  # (o, n_hid): W2[k, j(p)]
+    n_p = theta.shape[0]
+    jtj = np.empty((n_p, n_p))
+    jte = np.empty(n_p)
+    jtj[:n_hid, :n_hid] = (w2.T @ w2)[hid_block] * g[:n_hid, :n_hid]
+    jte[:n_hid] = np.einsum("kp,pk->p", wj, q[:n_hid])
+    g_out = g[n_hid:, n_hid:]
+    jtj[n_hid:, n_hid:] = 0.0
+    for k, (idx, block) in enumerate(out_idx):
+        # output k's own parameters: W2[k, :] then b2[k]
+        cross = wj[k][:, None] * g[:n_hid, n_hid:]  # (n_hid, H + 1)
+        jtj[:n_hid, idx] = cross
+        jtj[idx, :n_hid] = cross.T
+        jtj[block] = g_out
+        jte[idx] = q[n_hid:, k]
+    return jtj, jte, float(np.sum(e * e))
+
+
 @dataclass(frozen=True, slots=True)
 class MimeticStatus:
     """What one learner step reports (for the controller and the log)."""
@@ -365,19 +470,12 @@ class MimeticLearner:
         n = min(self._n_seen, self.window)
         xw, yw = self._x[:n], self._y[:n]
         theta = self._theta
-        # the transposed Jacobian (output-major columns, e in the same order): np.dot of an
-        # array with its own transpose is one symmetric rank-k update (BLAS syrk), half the
-        # products of a general matrix product (issue 11)
-        y_hat, jt = forward_jacobian_t(theta, xw, self.config)
-        e = (yw - y_hat).T.reshape(-1)
-        loss = float(e @ e)
+        # J'J and J'e from the structured products (normal_equations), not from J itself
+        jtj, jte, loss = normal_equations(theta, xw, yw, self.config)
         for it in range(self.lm_iterations):
             if it > 0:
-                y_hat, jt = forward_jacobian_t(theta, xw, self.config)
-                e = (yw - y_hat).T.reshape(-1)
+                jtj, jte, _ = normal_equations(theta, xw, yw, self.config)
             # J_e = de/dtheta = -jac, so Eq. 10 w - eta (J_e'J_e + mu I)^-1 J_e'e is a "+" here
-            jtj = np.dot(jt, jt.T)
-            jte = jt @ e
             accepted = False
             for _ in range(MAX_TRIES):
                 cand = theta + self._eta * np.linalg.solve(jtj + self._mu * self._eye, jte)

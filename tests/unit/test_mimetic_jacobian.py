@@ -6,7 +6,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from coordland.controllers.rmnc.mimetic import forward_jacobian, forward_jacobian_t
+from coordland.controllers.rmnc.mimetic import (
+    forward_jacobian,
+    forward_jacobian_t,
+    normal_equations,
+)
 from coordland.controllers.rmnc.network import RoughNetConfig, init_raw, unflatten
 
 pytestmark = pytest.mark.unit
@@ -104,3 +108,28 @@ def test_transposed_jacobian_is_the_same_entries_and_gives_the_same_normal_equat
         rtol=1e-12,
         atol=1e-12,
     )
+
+
+@pytest.mark.parametrize("combination", ["average", "weighted"])
+@pytest.mark.parametrize("activation", ["tanh", "sigmoid"])
+@pytest.mark.parametrize(("n_hidden", "m"), [(1, 5), (6, 53), (10, 800)])
+def test_structured_normal_equations_are_those_of_the_jacobian(
+    combination: str, activation: str, n_hidden: int, m: int
+) -> None:
+    """The LM update forms J'J and J'e from the per-sample features without J (issue 11:
+    normal_equations, ~1.6x cheaper for the mimetic window): the same matrices as from the full
+    transposed Jacobian up to rounding, stated as 1e-12 of the largest entry (measured ~4e-16),
+    and the same loss. A wrong neuron index or a swapped output block would be O(1) off."""
+    config = RoughNetConfig(n_hidden=n_hidden, activation=activation, combination=combination)  # type: ignore[arg-type]
+    rng = np.random.default_rng(n_hidden)
+    theta = init_raw(config, rng) + rng.normal(0.0, 0.5, config.n_params)
+    xn = rng.normal(size=(m, config.n_inputs))
+    yn = rng.normal(size=(m, config.n_outputs))
+    y, jt = forward_jacobian_t(theta, xn, config)
+    e = (yn - y).T.reshape(-1)
+    jtj, jte, loss = normal_equations(theta, xn, yn, config)
+    ref = jt @ jt.T
+    assert np.abs(jtj - ref).max() <= 1e-12 * np.abs(ref).max()
+    assert np.abs(jte - jt @ e).max() <= 1e-12 * np.abs(jt @ e).max()
+    assert loss == pytest.approx(float(e @ e), rel=1e-13)
+    assert np.array_equal(jtj, jtj.T)
