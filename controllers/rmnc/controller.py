@@ -2,7 +2,8 @@
 
 - :class:`RmncController` flies a trained rough network (weights file from ``coordland train``):
   the same three errors in, (δT, δe) out, on the same trim + augmentation structure as the fuzzy
-  teacher (controllers/error_map.py), evaluated by the numpy forward pass (no torch per step, no
+  teacher (controllers/error_map.py), evaluated by the compiled forward pass
+  (controllers/rmnc/_rough.c; the numpy one where it is not built; no torch per step, no
   fuzzy engine: nothing of the teacher is built). Its inputs are clipped to the box the teacher
   clips to (``input_box`` in the weights file's training record, the teacher's universes divided
   by its input gains), so outside the trained region the network sees what the teacher saw.
@@ -53,6 +54,7 @@ class RmncController(ErrorMapController):
         super().__init__(augmentation)
         self.net = net
         self._box = input_box(net)
+        self._forward = net.clipped_forward_one(self._box)  # clip and forward in one call
         self._sha = net.weights_sha256()
         self._file = weights_file
 
@@ -62,12 +64,7 @@ class RmncController(ErrorMapController):
     def _map(
         self, e_alpha_deg: float, e_gamma_deg: float, e_hdot_fps: float
     ) -> tuple[float, float]:
-        if self._box is not None:
-            (a0, a1), (g0, g1), (h0, h1) = self._box
-            e_alpha_deg = min(max(e_alpha_deg, a0), a1)
-            e_gamma_deg = min(max(e_gamma_deg, g0), g1)
-            e_hdot_fps = min(max(e_hdot_fps, h0), h1)
-        return self.net.forward_one(e_alpha_deg, e_gamma_deg, e_hdot_fps)
+        return self._forward(e_alpha_deg, e_gamma_deg, e_hdot_fps)
 
 
 @dataclass(frozen=True, slots=True)
@@ -75,8 +72,13 @@ class MimeticSettings:
     """Online learning and hand-over settings of the mimetic mode."""
 
     n_hidden: int = 10
-    window: int = 800  # samples kept (20 s at 40 Hz)
-    update_every: int = 20  # one LM round every 0.5 s
+    # samples kept: 400 = 10 s at 40 Hz since issue 11 (was 800 = 20 s) ...
+    window: int = 400
+    update_every: int = 20  # one LM round every 0.5 s ...
+    # ... of this many LM iterations: 1 since issue 11 (was 2). Together: 0.45x the learner's
+    # cost per step, the a-priori mimic error as before (benchmarks/bench_mimetic.py,
+    # docs/rmnc.md "Cost of the online learner")
+    lm_iterations: int = 1
     threshold_rms_frac: float = 0.02  # hand over below 2 % of each output's range ...
     hold_s: float = 10.0  # ... held for 10 s
 
@@ -96,6 +98,9 @@ class MimeticController(ErrorMapController):
         self.settings = settings
         self.initial = initial
 
+    def identity(self) -> dict[str, object]:
+        return {**super().identity(), "fuzzy_backend": self.teacher.backend}
+
     def reset(self, model: VehicleModel, seed: int) -> None:
         super().reset(model, seed)
         s = self.settings
@@ -104,7 +109,7 @@ class MimeticController(ErrorMapController):
         )
         self.learner = MimeticLearner(
             config, window=s.window, update_every=s.update_every, threshold_rms_frac=s.threshold_rms_frac,
-            hold_s=s.hold_s, initial=self.initial, seed=seed,
+            hold_s=s.hold_s, lm_iterations=s.lm_iterations, initial=self.initial, seed=seed,
         )  # fmt: skip
 
     def _map(
