@@ -370,6 +370,11 @@ def _finish(camp: _Campaign, t0: float) -> CampaignResult:
     from coordland.montecarlo.figures import write_figures
 
     out = camp.out_dir
+    for c in camp.spec.controllers:
+        for stale in camp.folder(c).glob(".mc_*"):
+            # every job of this call renamed or removed its own log; what is left was written
+            # by a child of a killed earlier call that outlived the cleanup at the start
+            stale.unlink(missing_ok=True)
     csv_path, pq_path = out / CSV_FILE, out / PARQUET_FILE
     write_table(camp.all_rows(), csv_path, pq_path)
     failed = camp.failed_on_disk()

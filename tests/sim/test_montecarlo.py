@@ -82,6 +82,29 @@ def test_stuck_elevator_holds_in_the_log(tmp_path: Path) -> None:
     assert table.set_index("vehicle").loc["a2", "fault"] == "elevator_stuck @ 60 s"
 
 
+def test_a_late_leftover_of_a_killed_campaign_is_removed(tmp_path: Path, monkeypatch) -> None:
+    """The story: the SIGKILL test below failed now and then on a loaded machine with
+    ``runs/baseline/.mc_0001.<token>.mcap`` left beside the resumed campaign's result: a child
+    of the killed call was still dying when the resume's start-up cleanup ran, and its log under
+    the dead call's temporary name appeared after it. Here the leftover is planted after that
+    cleanup (when the first job is handed out), so the test does not depend on timing."""
+    from coordland.montecarlo import campaign as campaign_module
+
+    spec_path = _campaign(tmp_path, runs=1)
+    out = tmp_path / "mc"
+    stale = out / "runs" / "smc" / ".mc_0000.0123456789.mcap"
+    original = campaign_module._Campaign.pending
+
+    def pending(self):  # type: ignore[no-untyped-def]
+        stale.write_bytes(b"half a log of a dead child")
+        yield from original(self)
+
+    monkeypatch.setattr(campaign_module._Campaign, "pending", pending)
+    assert main(["mc", "--campaign", str(spec_path), "--out", str(out), "--no-progress"]) == 0
+    assert not stale.exists()
+    assert (out / "runs" / "smc" / "mc_0000.mcap").exists()
+
+
 KILLED = """
 import sys
 from coordland.cli import main
