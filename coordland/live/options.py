@@ -41,8 +41,19 @@ class LiveOptions:
 
     @property
     def url(self) -> str:
-        host = f"[{self.host}]" if ":" in self.host else self.host
-        return f"ws://{host}:{self.port}"
+        return connect_url(self.host, self.port)
+
+
+#: Addresses that mean "every interface": a server listens there, but no client can connect to
+#: them, so the URL shown for them is the loopback one of the same family.
+_WILDCARDS = {"0.0.0.0": "127.0.0.1", "::": "::1"}
+
+
+def connect_url(host: str, port: int) -> str:
+    """The ws:// URL a viewer on this machine connects to for a server bound to ``host``."""
+    host = _WILDCARDS.get(host, host)
+    shown = f"[{host}]" if ":" in host else host
+    return f"ws://{shown}:{port}"
 
 
 def checked_in_parent(options: LiveOptions) -> LiveOptions:

@@ -35,7 +35,7 @@ from websockets.typing import Subprotocol
 
 from coordland.errors import InputError
 from coordland.live.legacy import V1Hub
-from coordland.live.options import SUBPROTOCOL_SDK, SUBPROTOCOL_V1, LiveOptions
+from coordland.live.options import SUBPROTOCOL_SDK, SUBPROTOCOL_V1, LiveOptions, connect_url
 
 _log = logging.getLogger("coordland.live")
 
@@ -159,8 +159,7 @@ class LiveServer:
 
     @property
     def url(self) -> str:
-        host = f"[{self.options.host}]" if ":" in self.options.host else self.options.host
-        return f"ws://{host}:{self.port}"
+        return connect_url(self.options.host, self.port)
 
     # --- connections ----------------------------------------------------------------------
     @staticmethod
