@@ -15,7 +15,7 @@ Command line: ``coordland mc --campaign FILE --out DIR [--workers W] [--schedule
 
 from coordland.montecarlo.campaign import CampaignResult, run_campaign
 from coordland.montecarlo.draws import RunDraw, draw_run
-from coordland.montecarlo.legacy import McConfig, McJob, atmosphere, draw_jobs
+from coordland.montecarlo.inject import atmosphere
 from coordland.montecarlo.spec import (
     DISPERSIONS,
     FAULT_KINDS,
@@ -33,12 +33,9 @@ __all__ = [
     "CampaignSpec",
     "Distribution",
     "FaultSpec",
-    "McConfig",
-    "McJob",
     "RunDraw",
     "atmosphere",
     "campaign_from_toml",
-    "draw_jobs",
     "draw_run",
     "load_campaign",
     "run_campaign",
