@@ -17,12 +17,14 @@ took command (hand-over rule as in the controller: below 2 % for 10 s) and how m
 networks handed command back (error above 4 %).
 
     .venv/bin/python benchmarks/bench_mimetic.py [--log RUN.mcap]
-        [--schedules 20x800x2,40x800x2,...]    # update_every x window x lm_iterations
+        [--schedules 20x400x1x0.1,20x800x2x0.1,...]  # update_every x window x lm_iterations
+                                                     # [x mu_dec]
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import statistics
 import tempfile
 import time
@@ -66,7 +68,7 @@ def streams(log: Path) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]:
     return out
 
 
-def replay(data, update_every: int, window: int, lm_iterations: int, seed: int = 2):  # type: ignore[no-untyped-def]
+def replay(data, update_every: int, window: int, lm_iterations: int, mu_dec: float, seed: int = 2):  # type: ignore[no-untyped-def]
     s = MimeticSettings()
     cpu: list[float] = []
     upd: list[float] = []
@@ -77,7 +79,7 @@ def replay(data, update_every: int, window: int, lm_iterations: int, seed: int =
         ml = MimeticLearner(
             RoughNetConfig(n_hidden=s.n_hidden), window=window, update_every=update_every,
             threshold_rms_frac=s.threshold_rms_frac, hold_s=s.hold_s,
-            lm_iterations=lm_iterations, seed=seed,
+            lm_iterations=lm_iterations, mu_dec=mu_dec, seed=seed,
         )  # fmt: skip
         xs, us = x.tolist(), u.tolist()
         first = None
@@ -103,8 +105,8 @@ def main() -> None:
     s = MimeticSettings()
     ap.add_argument(
         "--schedules",
-        default=f"{s.update_every}x{s.window}x{s.lm_iterations}",
-        help="comma-separated update_every x window x lm_iterations",
+        default=f"{s.update_every}x{s.window}x{s.lm_iterations}x{s.mu_dec:g}",
+        help="comma-separated update_every x window x lm_iterations x mu_dec",
     )
     args = ap.parse_args()
     with tempfile.TemporaryDirectory(prefix="bench-mimetic-") as tmp:
@@ -119,13 +121,15 @@ def main() -> None:
         f"{'err p95 %':>10s} {'err max %':>10s} {'backs':>5s}  hand-over t_s (a1, a2, a3)"
     )
     for sched in args.schedules.split(","):
-        every, window, iters = (int(v) for v in sched.split("x"))
+        parts = sched.split("x")
+        every, window, iters = (int(v) for v in parts[:3])
+        mu_dec = float(parts[3]) if len(parts) > 3 else s.mu_dec
         with single_blas_thread():  # as the runner flies (coordland/blas.py)
-            cpu, upd, errs, ho, backs = replay(data, every, window, iters)
+            cpu, upd, errs, ho, backs = replay(data, every, window, iters, mu_dec)
         p50, p95, top = np.percentile(errs, [50, 95, 100]) * 100
         hos = ", ".join("-" if ho[v] is None else f"{ho[v]:.1f}" for v in VEHICLES)
         print(
-            f"{sched:>12s} {1e6 * statistics.fmean(cpu):8.1f} {1e3 * statistics.median(upd):9.2f} "
+            f"{sched:>12s} {1e6 * statistics.fmean(cpu):8.1f} {1e3 * statistics.median(upd) if upd else math.nan:9.2f} "
             f"{p50:10.5f} {p95:10.5f} {top:10.5f} {backs:5d}  {hos}"
         )
 

@@ -75,10 +75,13 @@ class MimeticSettings:
     # samples kept: 400 = 10 s at 40 Hz since issue 11 (was 800 = 20 s) ...
     window: int = 400
     update_every: int = 20  # one LM round every 0.5 s ...
-    # ... of this many LM iterations: 1 since issue 11 (was 2). Together: 0.45x the learner's
-    # cost per step, the a-priori mimic error as before (benchmarks/bench_mimetic.py,
-    # docs/rmnc.md "Cost of the online learner")
+    # ... of this many LM iterations: 1 since issue 11 (was 2). With mu_dec below: about 0.3x
+    # the learner's cost per step, the a-priori mimic error as before or lower
+    # (benchmarks/bench_mimetic.py, docs/rmnc.md "The controller's schedule")
     lm_iterations: int = 1
+    # LM damping times this after an accepted step: 0.5 since issue 11 (was the learner's 0.1,
+    # which with mu_inc 10 rejected every round's first trial step: 2.0 solves per round, now 1.3)
+    mu_dec: float = 0.5
     threshold_rms_frac: float = 0.02  # hand over below 2 % of each output's range ...
     hold_s: float = 10.0  # ... held for 10 s
 
@@ -109,7 +112,8 @@ class MimeticController(ErrorMapController):
         )
         self.learner = MimeticLearner(
             config, window=s.window, update_every=s.update_every, threshold_rms_frac=s.threshold_rms_frac,
-            hold_s=s.hold_s, lm_iterations=s.lm_iterations, initial=self.initial, seed=seed,
+            hold_s=s.hold_s, lm_iterations=s.lm_iterations, mu_dec=s.mu_dec, initial=self.initial,
+            seed=seed,
         )  # fmt: skip
 
     def _map(

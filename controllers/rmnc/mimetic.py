@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from coordland.controllers.rmnc import network
 from coordland.controllers.rmnc.network import (
     FloatArray,
     RoughNet,
@@ -241,6 +242,57 @@ def normal_equations(
         jtj[block] = g_out
         jte[idx] = q[n_hid:, k]
     return jtj, jte, float(np.sum(e * e))
+
+
+def normal_equations_compiled(
+    theta: FloatArray, xn: FloatArray, yn: FloatArray, config: RoughNetConfig
+) -> tuple[FloatArray, FloatArray, float]:
+    """:func:`normal_equations` with the features and the assembly in the compiled kernel
+    (controllers/rmnc/_rough.c: ne_features, ne_assemble); numpy keeps the two small matrix
+    products and the activations (its SIMD tanh), BLAS the product z z'. The numpy function
+    where the kernel is not built. Same matrices up to rounding (tested to 1e-12)."""
+    kern = network._kernel_module
+    if kern is None:
+        return normal_equations(theta, xn, yn, config)
+    raw = unflatten(theta, config)
+    m, n_o, n_h, n_i = xn.shape[0], config.n_outputs, config.n_hidden, config.n_inputs
+    weighted = config.combination == "weighted"
+    xt = np.ascontiguousarray(xn.T)
+    w_l, b_l = raw["W_L"], raw["b_L"]
+    w = np.concatenate([w_l + np.logaddexp(0.0, raw["D_W"]), w_l])  # (2H, n_i): upper, lower
+    b = np.concatenate([b_l + np.logaddexp(0.0, raw["D_b"]), b_l])
+    net_ul = w @ xt + b[:, None]
+    f = np.tanh(net_ul) if config.activation == "tanh" else 0.5 * (1.0 + np.tanh(0.5 * net_ul))
+    sig_dw = 0.5 * (1.0 + np.tanh(0.5 * raw["D_W"]))  # softplus' = sigmoid
+    sig_db = 0.5 * (1.0 + np.tanh(0.5 * raw["D_b"]))
+    beta = 0.5 * (1.0 + np.tanh(0.5 * raw["b_beta"])) if weighted else np.empty(0)
+    nj = _ne_layout(config)[0]
+    n_hid = nj.size
+    z = np.empty((n_hid + n_h + 1, m))
+    e = np.empty((n_o, m))
+    w2 = np.ascontiguousarray(raw["W2"])
+    loss = kern.ne_features(
+        n_h, n_i, n_o, m, config.activation == "tanh", weighted, f[:n_h], f[n_h:], xt,
+        np.ascontiguousarray(sig_dw), sig_db, beta, w2, np.ascontiguousarray(raw["b2"]),
+        np.ascontiguousarray(yn.T), z, e,
+    )  # fmt: skip
+    g = np.dot(z, z.T)  # symmetric rank-m update (BLAS syrk)
+    q = np.ascontiguousarray(np.dot(e, z.T).T)
+    n_p = theta.shape[0]
+    jtj = np.empty((n_p, n_p))
+    jte = np.empty(n_p)
+    kern.ne_assemble(n_hid, n_h, n_o, _ne_nj32(config), w2, g, q, jtj, jte)
+    return jtj, jte, float(loss)
+
+
+_NJ32: dict[RoughNetConfig, np.ndarray] = {}
+
+
+def _ne_nj32(config: RoughNetConfig) -> np.ndarray:
+    got = _NJ32.get(config)
+    if got is None:
+        got = _NJ32[config] = np.ascontiguousarray(_ne_layout(config)[0], dtype=np.int32)
+    return got
 
 
 @dataclass(frozen=True, slots=True)
@@ -471,10 +523,10 @@ class MimeticLearner:
         xw, yw = self._x[:n], self._y[:n]
         theta = self._theta
         # J'J and J'e from the structured products (normal_equations), not from J itself
-        jtj, jte, loss = normal_equations(theta, xw, yw, self.config)
+        jtj, jte, loss = normal_equations_compiled(theta, xw, yw, self.config)
         for it in range(self.lm_iterations):
             if it > 0:
-                jtj, jte, _ = normal_equations(theta, xw, yw, self.config)
+                jtj, jte, _ = normal_equations_compiled(theta, xw, yw, self.config)
             # J_e = de/dtheta = -jac, so Eq. 10 w - eta (J_e'J_e + mu I)^-1 J_e'e is a "+" here
             accepted = False
             for _ in range(MAX_TRIES):

@@ -48,7 +48,7 @@ OUTPUT_NAMES: tuple[str, ...] = ("delta_T_deg", "delta_e_deg")
 FloatArray = NDArray[np.float64]
 
 #: The constructor layout of controllers/rmnc/_rough.c this module speaks (its KERNEL_VERSION).
-KERNEL_VERSION = 1
+KERNEL_VERSION = 2
 _kernel_module, _kernel_problem = compiled.load("coordland.controllers.rmnc._rough", KERNEL_VERSION)
 
 

@@ -6,10 +6,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from coordland.controllers.rmnc import network
 from coordland.controllers.rmnc.mimetic import (
     forward_jacobian,
     forward_jacobian_t,
     normal_equations,
+    normal_equations_compiled,
 )
 from coordland.controllers.rmnc.network import RoughNetConfig, init_raw, unflatten
 
@@ -133,3 +135,39 @@ def test_structured_normal_equations_are_those_of_the_jacobian(
     assert np.abs(jte - jt @ e).max() <= 1e-12 * np.abs(jt @ e).max()
     assert loss == pytest.approx(float(e @ e), rel=1e-13)
     assert np.array_equal(jtj, jtj.T)
+
+
+@pytest.mark.parametrize("combination", ["average", "weighted"])
+@pytest.mark.parametrize("activation", ["tanh", "sigmoid"])
+@pytest.mark.parametrize(("n_hidden", "m"), [(1, 3), (10, 400), (16, 257)])
+def test_compiled_normal_equations_match_numpy(
+    combination: str, activation: str, n_hidden: int, m: int
+) -> None:
+    """What the learner's update calls (features and assembly in controllers/rmnc/_rough.c)
+    against the numpy normal_equations: 1e-12 of the largest entry (measured ~1e-16)."""
+    assert network._kernel_module is not None, network._kernel_problem
+    config = RoughNetConfig(n_hidden=n_hidden, activation=activation, combination=combination)  # type: ignore[arg-type]
+    rng = np.random.default_rng(m)
+    theta = init_raw(config, rng) + rng.normal(0.0, 0.5, config.n_params)
+    xn = rng.normal(size=(m, config.n_inputs))
+    yn = rng.normal(size=(m, config.n_outputs))
+    ref = normal_equations(theta, xn, yn, config)
+    got = normal_equations_compiled(theta, xn, yn, config)
+    for a, b in zip(got[:2], ref[:2], strict=True):
+        assert a.shape == b.shape
+        assert np.abs(a - b).max() <= 1e-12 * np.abs(b).max()
+    assert got[2] == pytest.approx(ref[2], rel=1e-13)
+    assert np.array_equal(got[0], got[0].T)
+
+
+def test_without_the_kernel_the_update_uses_numpy(monkeypatch: pytest.MonkeyPatch) -> None:
+    config = RoughNetConfig(n_hidden=4)
+    rng = np.random.default_rng(0)
+    theta, xn, yn = init_raw(config, rng), rng.normal(size=(20, 3)), rng.normal(size=(20, 2))
+    monkeypatch.setattr(network, "_kernel_module", None)
+    got, ref = (
+        normal_equations_compiled(theta, xn, yn, config),
+        normal_equations(theta, xn, yn, config),
+    )
+    for a, b in zip(got, ref, strict=True):
+        assert np.array_equal(a, b)
