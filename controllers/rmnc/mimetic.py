@@ -28,6 +28,7 @@ from coordland.controllers.rmnc.network import (
     FloatArray,
     RoughNet,
     RoughNetConfig,
+    forward_one_from_raw,
     init_raw,
     net_from_raw,
     raw_from_explicit,
@@ -414,8 +415,9 @@ class MimeticLearner:
         self._mu, self._mu_inc, self._mu_dec, self._eta = mu0, mu_inc, mu_dec, eta
         self._theta = theta
         self._eye = np.eye(config.n_params)
-        self._net = net_from_raw(theta, config, in_s, out_s)
+        self._net: RoughNet | None = net_from_raw(theta, config, in_s, out_s)
         self._fast = config.n_inputs == 3 and config.n_outputs == 2  # RoughNet.forward_one applies
+        self._forward = self._net.forward_one
         self._x = np.zeros((window, config.n_inputs))
         self._y = np.zeros((window, config.n_outputs))
         self._n_seen = 0
@@ -437,7 +439,9 @@ class MimeticLearner:
 
     @property
     def net(self) -> RoughNet:
-        """The current network (rebuilt after every update round)."""
+        """The current network (after every update round built when first asked for)."""
+        if self._net is None:
+            self._net = net_from_raw(self._theta, self.config, self._in_s, self._out_s)
         return self._net
 
     @property
@@ -465,9 +469,9 @@ class MimeticLearner:
         if not all(math.isfinite(v) for v in xs + us):
             raise InputError(f"MimeticLearner.step: non-finite x {xs} or u_teacher {us}")
         if self._fast:
-            u_nn: tuple[float, ...] = self._net.forward_one(xs[0], xs[1], xs[2])
+            u_nn: tuple[float, ...] = self._forward(xs[0], xs[1], xs[2])
         else:
-            u_nn = tuple(float(v) for v in self._net.forward(np.array([xs]))[0])
+            u_nn = tuple(float(v) for v in self.net.forward(np.array([xs]))[0])
         i_err = self._n_steps % self.error_window
         for k, err2 in enumerate(self._err2):
             err2[i_err] = (us[k] - u_nn[k]) ** 2
@@ -541,7 +545,13 @@ class MimeticLearner:
             if not accepted:
                 break
         self._theta = theta
-        self._net = net_from_raw(theta, self.config, self._in_s, self._out_s)
+        # the per-step forward pass straight from theta (the same kernel, same bits, as
+        # net_from_raw(...).forward_one); the RoughNet itself only when .net is asked for
+        fast = forward_one_from_raw(theta, self.config, self._in_s, self._out_s)
+        self._net = (
+            None if fast is not None else net_from_raw(theta, self.config, self._in_s, self._out_s)
+        )
+        self._forward = fast if fast is not None else self.net.forward_one
         self._n_updates += 1
 
 

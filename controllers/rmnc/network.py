@@ -311,16 +311,11 @@ class RoughNet:
         object.__setattr__(self, "input_scale", in_s)
         object.__setattr__(self, "output_scale", out_s)
         object.__setattr__(self, "metadata", dict(self.metadata))
-        # fast path: one (2H, n_in) matrix on physical inputs; for "average" the 1/2 is folded
-        # into the output weights, and the output scale into both output arrays.
-        a = np.vstack([params["W_U"], params["W_L"]]) / in_s
-        object.__setattr__(self, "_a", np.ascontiguousarray(a))
-        object.__setattr__(self, "_b", np.concatenate([params["b_U"], params["b_L"]]))
-        w2 = params["W2"] * out_s[:, None]
-        if cfg.combination == "average":
-            w2 = 0.5 * w2
-        object.__setattr__(self, "_w2", np.ascontiguousarray(w2))
-        object.__setattr__(self, "_b2", params["b2"] * out_s)
+        a, b, w2, b2 = _fold(params, cfg, in_s, out_s)
+        object.__setattr__(self, "_a", a)
+        object.__setattr__(self, "_b", b)
+        object.__setattr__(self, "_w2", w2)
+        object.__setattr__(self, "_b2", b2)
         object.__setattr__(self, "_kernel", self._make_kernel())
 
     def _make_kernel(self, box: tuple[tuple[float, float], ...] | None = None) -> Any:
@@ -333,15 +328,8 @@ class RoughNet:
         if _kernel_module is None:
             compiled.warn_fallback("rough-network kernel", _kernel_problem, "a few us per call")
             return None
-        weighted = cfg.combination == "weighted"
-        beta = np.asarray(self.params["beta"]) if weighted else np.empty(0)
-        return _kernel_module.Net(
-            cfg.n_hidden, cfg.n_outputs, cfg.activation == "tanh", weighted,
-            self._a.tobytes(), self._b.tobytes(), self._w2.tobytes(), self._b2.tobytes(),
-            np.ascontiguousarray(beta, dtype=np.float64).tobytes(),
-            *([] if box is None else [np.array([lo for lo, _ in box]).tobytes(),
-                                      np.array([hi for _, hi in box]).tobytes()]),
-        )  # fmt: skip
+        beta = self.params["beta"] if cfg.combination == "weighted" else None
+        return _kernel(cfg, self._a, self._b, self._w2, self._b2, beta, box)
 
     def __getstate__(self) -> dict[str, Any]:
         # the compiled kernel is not picklable: rebuilt from the arrays on unpickling
@@ -446,6 +434,54 @@ class RoughNet:
                 f"rough network input: shape {arr.shape}, needs (n, {self.config.n_inputs})"
             )
         return arr
+
+
+def _fold(
+    params: Mapping[str, FloatArray], cfg: RoughNetConfig, in_s: FloatArray, out_s: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """The fast path's arrays: one (2H, n_in) matrix on physical inputs, its biases, and the
+    output weights and biases with the output scale (and for "average" the 1/2) folded in."""
+    a = np.ascontiguousarray(np.vstack([params["W_U"], params["W_L"]]) / in_s)
+    b = np.concatenate([params["b_U"], params["b_L"]])
+    w2 = params["W2"] * out_s[:, None]
+    if cfg.combination == "average":
+        w2 = 0.5 * w2
+    return a, b, np.ascontiguousarray(w2), params["b2"] * out_s
+
+
+def _kernel(
+    cfg: RoughNetConfig,
+    a: FloatArray,
+    b: FloatArray,
+    w2: FloatArray,
+    b2: FloatArray,
+    beta: FloatArray | None,
+    box: tuple[tuple[float, float], ...] | None = None,
+) -> Any:
+    """A compiled ``_rough.Net`` from folded arrays (the caller checked that it is built)."""
+    assert _kernel_module is not None
+    return _kernel_module.Net(
+        cfg.n_hidden, cfg.n_outputs, cfg.activation == "tanh", beta is not None,
+        a.tobytes(), b.tobytes(), w2.tobytes(), b2.tobytes(),
+        np.empty(0) .tobytes() if beta is None else np.ascontiguousarray(beta, dtype=np.float64).tobytes(),
+        *([] if box is None else [np.array([lo for lo, _ in box]).tobytes(),
+                                  np.array([hi for _, hi in box]).tobytes()]),
+    )  # fmt: skip
+
+
+def forward_one_from_raw(
+    theta: FloatArray, config: RoughNetConfig, input_scale: FloatArray, output_scale: FloatArray
+) -> Callable[[float, float, float], tuple[float, float]] | None:
+    """``net_from_raw(theta, ...).forward_one`` without building (and validating) the
+    :class:`RoughNet`: the same compiled kernel from the same folded arrays, so the same bits.
+    For the online learner, which replaces its network every round. None where the kernel is
+    not built or the layout is not 3 in, 2 out (then build the RoughNet)."""
+    if _kernel_module is None or config.n_inputs != 3 or config.n_outputs != 2:
+        return None
+    params = explicit_from_raw(theta, config)
+    a, b, w2, b2 = _fold(params, config, input_scale, output_scale)
+    kernel = _kernel(config, a, b, w2, b2, params.get("beta"))
+    return kernel.one  # type: ignore[no-any-return]
 
 
 def net_from_raw(

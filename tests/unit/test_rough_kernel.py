@@ -142,3 +142,15 @@ def test_numpy_clip_fallback(monkeypatch: pytest.MonkeyPatch) -> None:
     f = net.clipped_forward_one(box)
     (a0, a1), (g0, g1), (h0, h1) = box
     assert f(1e3, -1e3, 0.5) == net.forward_one_numpy(a1, g0, 0.5)
+
+
+@pytest.mark.parametrize("comb", ["average", "weighted"])
+def test_forward_from_raw_is_the_nets_forward_bit_for_bit(comb: str) -> None:
+    # the online learner's per-round shortcut: no RoughNet built, same kernel, same bits
+    cfg = RoughNetConfig(n_hidden=7, combination=comb)  # type: ignore[arg-type]
+    theta = np.random.default_rng(4).normal(0.0, 1.0, cfg.n_params)
+    f = network.forward_one_from_raw(theta, cfg, IN_SCALE, OUT_SCALE)
+    assert f is not None
+    net = net_from_raw(theta, cfg, IN_SCALE, OUT_SCALE)
+    x = _x(200, seed=1).tolist()
+    assert [f(*row) for row in x] == [net.forward_one(*row) for row in x]
