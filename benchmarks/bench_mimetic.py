@@ -9,16 +9,17 @@ order, through a fresh learner per vehicle with the controller's settings
 trajectory even after the network would have taken command), so it measures the learner, not
 the closed loop. One BLAS thread, as in ``coordland run``.
 
-Per schedule it prints the learner's CPU per step (amortised over every step, and the median
-of an update step), the a-priori mimic error figure (``error_frac``: max over the outputs of the
+Per schedule it prints the learner's CPU per step (amortised over every step), the share of
+the due update rounds that ran (the others were skipped: ``skip_below_frac``), the median of a
+step with a round, the a-priori mimic error figure (``error_frac``: max over the outputs of the
 RMS of teacher - network over the last 40 steps, divided by the 40 deg range) as median and 95th
 percentile over the steps after the first 10 s of each vehicle, and when each vehicle's network
 took command (hand-over rule as in the controller: below 2 % for 10 s) and how many times the
 networks handed command back (error above 4 %).
 
     .venv/bin/python benchmarks/bench_mimetic.py [--log RUN.mcap]
-        [--schedules 20x400x1x0.1,20x800x2x0.1,...]  # update_every x window x lm_iterations
-                                                     # [x mu_dec]
+        [--schedules 20x400x1x0.5x0,20x800x2x0.1,...]  # update_every x window x
+                                        # lm_iterations [x mu_dec [x skip_below_frac]]
 """
 
 from __future__ import annotations
@@ -68,35 +69,47 @@ def streams(log: Path) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]:
     return out
 
 
-def replay(data, update_every: int, window: int, lm_iterations: int, mu_dec: float, seed: int = 2):  # type: ignore[no-untyped-def]
+def replay(
+    data,
+    update_every: int,
+    window: int,
+    lm_iterations: int,
+    mu_dec: float,
+    skip: float,
+    seed: int = 2,
+):  # type: ignore[no-untyped-def]
     s = MimeticSettings()
     cpu: list[float] = []
     upd: list[float] = []
     errs: list[float] = []
     handover: dict[str, float | None] = {}
     handbacks = 0
+    due = 0
     for v, (t, x, u) in data.items():
         ml = MimeticLearner(
             RoughNetConfig(n_hidden=s.n_hidden), window=window, update_every=update_every,
             threshold_rms_frac=s.threshold_rms_frac, hold_s=s.hold_s,
-            lm_iterations=lm_iterations, mu_dec=mu_dec, seed=seed,
+            lm_iterations=lm_iterations, mu_dec=mu_dec, skip_below_frac=skip, seed=seed,
         )  # fmt: skip
         xs, us = x.tolist(), u.tolist()
         first = None
+        n_upd = 0
         for k in range(len(xs)):
             c0 = time.process_time()
             st = ml.step(t[k], xs[k], us[k])
             dt = time.process_time() - c0
             cpu.append(dt)
-            if st.n_updates and (k + 1) % update_every == 0:
+            if st.n_updates > n_upd:
                 upd.append(dt)
+            n_upd = st.n_updates
             if t[k] - t[0] >= SKIP_S and st.error_frac == st.error_frac:
                 errs.append(st.error_frac)
             if first is None and st.in_command:
                 first = t[k]
         handover[v] = first
         handbacks += ml.n_handbacks
-    return cpu, upd, errs, handover, handbacks
+        due += len(xs) // update_every
+    return cpu, upd, errs, handover, handbacks, len(upd) / max(due, 1)
 
 
 def main() -> None:
@@ -105,8 +118,8 @@ def main() -> None:
     s = MimeticSettings()
     ap.add_argument(
         "--schedules",
-        default=f"{s.update_every}x{s.window}x{s.lm_iterations}x{s.mu_dec:g}",
-        help="comma-separated update_every x window x lm_iterations x mu_dec",
+        default=f"{s.update_every}x{s.window}x{s.lm_iterations}x{s.mu_dec:g}x{s.skip_below_frac:g}",
+        help="comma-separated update_every x window x lm_iterations x mu_dec x skip_below_frac",
     )
     args = ap.parse_args()
     with tempfile.TemporaryDirectory(prefix="bench-mimetic-") as tmp:
@@ -117,19 +130,20 @@ def main() -> None:
         f"teacher: {log if args.log else 'fuzzy run of the default scenario'}; {n} airborne steps"
     )
     print(
-        f"{'schedule':>12s} {'us/step':>8s} {'update ms':>9s} {'err p50 %':>10s} "
+        f"{'schedule':>20s} {'us/step':>8s} {'rounds %':>8s} {'update ms':>9s} {'err p50 %':>10s} "
         f"{'err p95 %':>10s} {'err max %':>10s} {'backs':>5s}  hand-over t_s (a1, a2, a3)"
     )
     for sched in args.schedules.split(","):
         parts = sched.split("x")
         every, window, iters = (int(v) for v in parts[:3])
         mu_dec = float(parts[3]) if len(parts) > 3 else s.mu_dec
+        skip = float(parts[4]) if len(parts) > 4 else s.skip_below_frac
         with single_blas_thread():  # as the runner flies (coordland/blas.py)
-            cpu, upd, errs, ho, backs = replay(data, every, window, iters, mu_dec)
+            cpu, upd, errs, ho, backs, run_frac = replay(data, every, window, iters, mu_dec, skip)
         p50, p95, top = np.percentile(errs, [50, 95, 100]) * 100
         hos = ", ".join("-" if ho[v] is None else f"{ho[v]:.1f}" for v in VEHICLES)
         print(
-            f"{sched:>12s} {1e6 * statistics.fmean(cpu):8.1f} {1e3 * statistics.median(upd) if upd else math.nan:9.2f} "
+            f"{sched:>20s} {1e6 * statistics.fmean(cpu):8.1f} {100 * run_frac:8.1f} {1e3 * statistics.median(upd) if upd else math.nan:9.2f} "
             f"{p50:10.5f} {p95:10.5f} {top:10.5f} {backs:5d}  {hos}"
         )
 

@@ -82,6 +82,10 @@ class MimeticSettings:
     # LM damping times this after an accepted step: 0.5 since issue 11 (was the learner's 0.1,
     # which with mu_inc 10 rejected every round's first trial step: 2.0 solves per round, now 1.3)
     mu_dec: float = 0.5
+    # no LM round while the a-priori error figure is below 0.05 % of the output range (0.02 deg
+    # RMS, 1/40 of the hand-over threshold): since issue 11 (was: a round every 20 steps
+    # regardless), about 1/5 of the learner's cost, the mimic error's 95th percentile the same
+    skip_below_frac: float = 0.0005
     threshold_rms_frac: float = 0.02  # hand over below 2 % of each output's range ...
     hold_s: float = 10.0  # ... held for 10 s
 
@@ -112,8 +116,8 @@ class MimeticController(ErrorMapController):
         )
         self.learner = MimeticLearner(
             config, window=s.window, update_every=s.update_every, threshold_rms_frac=s.threshold_rms_frac,
-            hold_s=s.hold_s, lm_iterations=s.lm_iterations, mu_dec=s.mu_dec, initial=self.initial,
-            seed=seed,
+            hold_s=s.hold_s, lm_iterations=s.lm_iterations, mu_dec=s.mu_dec,
+            skip_below_frac=s.skip_below_frac, initial=self.initial, seed=seed,
         )  # fmt: skip
 
     def _map(

@@ -344,6 +344,9 @@ class MimeticLearner:
         Seeds the initial weights when ``initial`` is None.
     mu0, mu_inc, mu_dec, eta
         LM damping schedule and step factor (Eq. 10), as in :func:`rough_train.train_lm`.
+    skip_below_frac
+        An update round falls due but is skipped while the error figure is below this (0: never
+        skipped): the network learns when its a-priori error says there is something to learn.
     """
 
     def __init__(
@@ -365,6 +368,7 @@ class MimeticLearner:
         mu_inc: float = 10.0,
         mu_dec: float = 0.1,
         eta: float = 1.0,
+        skip_below_frac: float = 0.0,
     ) -> None:
         checks = (
             (window >= 2, f"window must be >= 2, got {window}"),
@@ -376,6 +380,7 @@ class MimeticLearner:
             (hand_back_factor >= 1, f"hand_back_factor must be >= 1, got {hand_back_factor}"),
             (mu0 > 0 and mu_inc > 1 and 0 < mu_dec < 1, "need mu0 > 0, mu_inc > 1, 0 < mu_dec < 1"),
             (0 < eta <= 1, f"eta must be in (0, 1], got {eta}"),
+            (0 <= skip_below_frac < threshold_rms_frac, f"skip_below_frac must be in [0, threshold_rms_frac), got {skip_below_frac}"),
         )  # fmt: skip
         for ok, msg in checks:
             if not ok:
@@ -410,6 +415,10 @@ class MimeticLearner:
         self.lm_iterations = lm_iterations
         self.error_window = error_window
         self.hand_back_factor = hand_back_factor
+        self.skip_below_frac = skip_below_frac
+        self.n_skipped = (
+            0  # update rounds skipped because the error figure was below skip_below_frac
+        )
         self.output_range = rng_out
         self._in_s, self._out_s = in_s, out_s
         self._mu, self._mu_inc, self._mu_dec, self._eta = mu0, mu_inc, mu_dec, eta
@@ -480,14 +489,19 @@ class MimeticLearner:
         self._y[slot] = [v / s for v, s in zip(us, self._out_list, strict=True)]
         self._n_seen += 1
         self._n_steps += 1
-        if self._n_steps % self.update_every == 0:
-            self._update()
         if self._n_steps >= self.error_window:
             rms = tuple(math.sqrt(math.fsum(e) / self.error_window) for e in self._err2)
             frac = max(r / g for r, g in zip(rms, self._range_list, strict=True))
         else:
             rms = (math.nan,) * cfg.n_outputs
             frac = math.nan
+        if self._n_steps % self.update_every == 0:
+            # event-triggered: no round while the a-priori error figure (this step's, NaN until
+            # the error window is full) is below skip_below_frac; a growing error resumes them
+            if frac < self.skip_below_frac:
+                self.n_skipped += 1
+            else:
+                self._update()
         self._hand_over(t_s, frac)
         u_f = tuple(us)
         status = MimeticStatus(

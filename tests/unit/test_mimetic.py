@@ -181,3 +181,26 @@ def test_bad_step_inputs() -> None:
         ml.step(0.0, [1.0, 2.0], [0.0, 0.0])
     with pytest.raises(InputError, match="non-finite"):
         ml.step(0.0, [1.0, 2.0, float("nan")], [0.0, 0.0])
+
+
+@pytest.mark.unit
+def test_rounds_are_skipped_only_while_the_error_is_below_the_skip_level() -> None:
+    """skip_below_frac (issue 11): a due round is skipped while the a-priori error figure is
+    below the level, and runs again once the teacher changes and the error grows."""
+    xs = trajectory(2400, seed=5)
+    plain, skipping = learner(lm_iterations=1), learner(lm_iterations=1, skip_below_frac=0.002)
+    for k, x in enumerate(xs[:1600]):
+        u = smooth_teacher(x)
+        plain.step(k * DT_S, x, u)
+        s = skipping.step(k * DT_S, x, u)
+    assert plain.n_skipped == 0 and plain.last_status is not None
+    assert plain.last_status.n_updates == 1600 // 20
+    assert skipping.n_skipped > 0
+    assert s.n_updates + skipping.n_skipped == 1600 // 20
+    assert s.error_frac < 0.02  # it still mimics well enough to hold command
+    before = s.n_updates
+    for k, x in enumerate(xs[1600:], start=1600):  # the teacher changes: the error grows
+        s = skipping.step(k * DT_S, x, smooth_teacher(x) + np.array([3.0, -2.0]))
+    assert s.n_updates > before + 5
+    with pytest.raises(InputError, match="skip_below_frac"):
+        learner(skip_below_frac=0.02)
