@@ -31,7 +31,11 @@ def test_closed_loop_tuning_and_the_knee_flies_again(scripts_dir: Path, tmp_path
     result = tune(config, out, workers=2, progress=None)
     records = [json.loads(line) for line in (out / "cache.jsonl").read_text().splitlines()]
     assert len(records) == 4 and all(r["ok"] for r in records), [r["error"] for r in records]
-    assert records[0]["end_reason"] == "landed"  # member 0 is the untuned default vector
+    # member 0 is the untuned default vector. The story: this read records[0], the first line
+    # of the cache, which is the first evaluation to *finish* with two workers; a member that
+    # crashed early (index 1 here) came first and the test failed though member 0 had landed
+    member0 = next(r for r in records if r["index"] == 0)
+    assert member0["end_reason"] == "landed"
     with (out / "front.csv").open() as f:
         knee_row = next(r for r in csv.DictReader(f) if r["knee"] == "1")
     assert (out / knee_row["log"]).is_file() and knee_row["log"].endswith(".mcap")
