@@ -30,6 +30,13 @@ from coordland.metrics.signal import (
 ScalarValue = float | int | str | bool | None
 
 
+#: Seconds after the first gear contact over which the touchdown load factor is taken: the
+#: main gear's impact (one definition for `coordland metrics`, `run`, `compare` and the Monte
+#: Carlo table; the roll-out's later peaks, nose-gear contact and braking, are in
+#: ``nz_peak_run_g``).
+TOUCHDOWN_NZ_WINDOW_S = 1.0
+
+
 @dataclass(frozen=True)
 class TouchdownMetrics:
     """First ground contact.
@@ -152,7 +159,8 @@ class VehicleMetrics:
     chatter_tvc_dps: float
     chatter_q_dps2: float  # total variation of the pitch rate per second, same window
     variables: tuple[VariableMetrics, ...]
-    #: peak load factor from the first gear contact on (the touchdown loads); NaN without one
+    #: peak load factor in the TOUCHDOWN_NZ_WINDOW_S after the first gear contact (the main
+    #: gear's impact, not the roll-out's derotation or braking); NaN without a touchdown
     nz_peak_touchdown_g: float = NAN
 
     @property
@@ -474,7 +482,11 @@ def vehicle_metrics(
         nz_dev_peak_airborne_g=max_abs(nz[airborne] - 1.0),
         nz_peak_run_g=max_value(nz),
         nz_dev_peak_run_g=max_abs(nz - 1.0),
-        nz_peak_touchdown_g=max_value(nz[~airborne]) if td.touched_down else NAN,
+        nz_peak_touchdown_g=(
+            max_value(nz[(t_s >= td.t_s) & (t_s <= td.t_s + TOUCHDOWN_NZ_WINDOW_S)])
+            if td.touched_down
+            else NAN
+        ),
         j1_elevator_deg2s=integrate_until(t_s, de**2, t_end_s),
         j2_tvc_deg2s=integrate_until(t_s, dt**2, t_end_s),
         elevator_max_abs_deg=max_abs(de[airborne]),

@@ -15,15 +15,10 @@ import os
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-import numpy as np
-import pandas as pd
-
 from coordland.live.options import LiveOptions
 from coordland.montecarlo.draws import RunDraw
 from coordland.scenario import Scenario
 
-#: Seconds after touchdown over which the touchdown nz peak is taken.
-TOUCHDOWN_NZ_WINDOW_S = 1.0
 #: errno values that mean "the output cannot be written": the campaign stops with exit 2.
 STORAGE_ERRNOS = (errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM)
 STORAGE_TEXTS = tuple(os.strerror(e) for e in STORAGE_ERRNOS)
@@ -109,22 +104,11 @@ def _fly(job: FlyJob) -> list[dict[str, object]]:
             "touchdown_x_m": td.x_m, "touchdown_y_m": td.y_m, "touchdown_t_s": td.t_s,
             "touchdown_spread_s": m.team.touchdown_spread_s, "nz_peak_g": v.nz_peak_run_g,
             "nz_peak_airborne_g": v.nz_peak_airborne_g,
-            "nz_peak_touchdown_g": touchdown_nz_peak(run.state[name], td.t_s),
+            "nz_peak_touchdown_g": v.nz_peak_touchdown_g,
             "j1_deg2s": v.j1_elevator_deg2s, "j2_deg2s": v.j2_tvc_deg2s,
             "elevator_max_abs_deg": v.elevator_max_abs_deg, "tvc_max_abs_deg": v.tvc_max_abs_deg,
         })  # fmt: skip
     return rows
-
-
-def touchdown_nz_peak(state: pd.DataFrame, t_td_s: float) -> float:
-    """Largest nz in the ``TOUCHDOWN_NZ_WINDOW_S`` after first contact (NaN: no touchdown)."""
-    if not math.isfinite(t_td_s):
-        return math.nan
-    t = state["t_s"].to_numpy()
-    mask = (t >= t_td_s) & (t <= t_td_s + TOUCHDOWN_NZ_WINDOW_S)
-    nz = state["nz_g"].to_numpy()[mask]
-    nz = nz[np.isfinite(nz)]
-    return float(nz.max()) if nz.size else math.nan
 
 
 def with_comm_draws(scenario: Scenario, draw: RunDraw) -> Scenario:

@@ -117,7 +117,26 @@ def test_effort_and_peaks_stop_at_touchdown() -> None:
     assert vm.tvc_max_abs_deg == pytest.approx(3.0, abs=1e-9)
     assert vm.nz_peak_airborne_g == 1.4 and vm.nz_dev_peak_airborne_g == pytest.approx(0.7)
     assert vm.nz_peak_run_g == 2.5 and vm.nz_dev_peak_run_g == pytest.approx(1.5)
-    assert vm.nz_peak_touchdown_g == 2.5  # from the first contact on: the gear loads
+    assert vm.nz_peak_touchdown_g == 2.5  # in the second after first contact: the gear loads
+
+
+@pytest.mark.unit
+def test_the_touchdown_load_is_the_impact_not_the_roll_out() -> None:
+    """The story: ``coordland metrics`` took the touchdown load factor over the whole ground
+    roll and the Monte Carlo table over the first second after contact, under one name; in a
+    campaign (seed 42, smc) they differed by up to 0.74 g (2.33 against 1.59: a peak during
+    the roll-out). Now one definition: the TOUCHDOWN_NZ_WINDOW_S after first contact."""
+    from coordland.metrics.vehicle import TOUCHDOWN_NZ_WINDOW_S
+
+    t = times(20.0)
+    on_ground = t > 10.0
+    nz = np.where(np.isclose(t, 10.5), 1.8, 1.0)  # the main gear's impact
+    nz = np.where(np.isclose(t, 14.0), 2.6, nz)  # later on the runway (derotation, braking)
+    frame = state_frame(t, nz_g=nz, wow=on_ground)
+    vm = compute_metrics(make_run({"A": frame}, {"A": touchdown_record(t_s=10.0)})).vehicles["A"]
+    assert TOUCHDOWN_NZ_WINDOW_S == 1.0
+    assert vm.nz_peak_touchdown_g == 1.8
+    assert vm.nz_peak_run_g == 2.6
 
 
 @pytest.mark.unit
