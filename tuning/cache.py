@@ -92,9 +92,23 @@ class EvalCache:
             ) + "\n"
             for r in records
         )  # fmt: skip
-        with self.path.open("a", encoding="utf-8") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
+        existed = self.path.exists()
+        size = self.path.stat().st_size if existed else 0
+        try:
+            with self.path.open("a", encoding="utf-8") as f:
+                f.write(text)
+                f.flush()
+                os.fsync(f.fileno())
+        except OSError:
+            # a full or failing disk: leave the file as it was (a new one not at all, an old
+            # one without a torn tail), so nothing half-written stays behind, then report it
+            try:
+                if existed:
+                    os.truncate(self.path, size)
+                else:
+                    self.path.unlink(missing_ok=True)
+            except OSError:
+                pass
+            raise
         for r in records:
             self.records[r.key] = r

@@ -262,7 +262,7 @@ def test_tune_on_a_full_disk(
                 str(out), "--quiet", "--duration", "5"]  # fmt: skip
         line = one_line(capsys, argv)
         assert "No space left on device" in line or "cannot" in line, line
-        for name in ("knee.json", "front.csv"):
+        for name in ("knee.json", "front.csv", "cache.jsonl"):  # the cache was left empty
             if (out / name).exists():  # whole or absent
                 assert (out / name).stat().st_size > 0
         no_temporaries(disk.path)
