@@ -45,7 +45,7 @@ except ImportError:  # not on Windows (which has no os.fork either)
 
 from coordland.errors import InputError
 from coordland.log import lock
-from coordland.log.writer import RowEncoder, RunLogWriter, RunwayDrawing
+from coordland.log.writer import RowEncoder, RunLogWriter, RunwayDrawing, close_or_abort
 
 __all__ = ["BackgroundLogWriter", "LogWriter", "open_run_log"]
 
@@ -317,16 +317,7 @@ class BackgroundLogWriter:
         exc: BaseException | None,
         tb: TracebackType | None,
     ) -> None:
-        if exc_type is None:
-            self.close()
-            return
-        try:
-            kept = self.abort(f"{exc_type.__name__}: {exc}")
-            if exc is not None and hasattr(exc, "add_note"):
-                exc.add_note(f"{lock.KEPT_NOTE}{kept}")
-        except Exception as err:  # keep the original exception; say that the log also failed
-            if exc is not None and hasattr(exc, "add_note"):
-                exc.add_note(f"writing the aborted run log also failed: {err}")
+        close_or_abort(self, exc_type, exc)
 
     def __del__(self) -> None:  # an unclosed writer: let the child finish as aborted
         if getattr(self, "_status", "") == "open":

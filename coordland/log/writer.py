@@ -620,16 +620,30 @@ class RunLogWriter:
         exc: BaseException | None,
         tb: TracebackType | None,
     ) -> None:
-        if exc_type is None:
-            self.close()
-            return
-        try:
-            kept = self.abort(f"{exc_type.__name__}: {exc}")
-            if exc is not None and hasattr(exc, "add_note"):
-                exc.add_note(f"{lock.KEPT_NOTE}{kept}")
-        except Exception as err:  # keep the original exception; say that the log also failed
-            if exc is not None and hasattr(exc, "add_note"):
-                exc.add_note(f"writing the aborted run log also failed: {err}")
+        close_or_abort(self, exc_type, exc)
+
+
+class _Closable(Protocol):
+    def close(self) -> Path: ...
+    def abort(self, reason: str) -> Path: ...
+
+
+def close_or_abort(
+    writer: _Closable, exc_type: type[BaseException] | None, exc: BaseException | None
+) -> None:
+    """The ``__exit__`` of both run-log writers: close on success; on an exception abort (the
+    flushed chunks kept, said in a note on the exception) and keep the original exception,
+    noting if the abort failed too."""
+    if exc_type is None:
+        writer.close()
+        return
+    try:
+        kept = writer.abort(f"{exc_type.__name__}: {exc}")
+        if exc is not None and hasattr(exc, "add_note"):
+            exc.add_note(f"{lock.KEPT_NOTE}{kept}")
+    except Exception as err:  # keep the original exception; say that the log also failed
+        if exc is not None and hasattr(exc, "add_note"):
+            exc.add_note(f"writing the aborted run log also failed: {err}")
 
 
 def _fsync_folder(folder: Path) -> None:
