@@ -77,6 +77,27 @@ def flare_hdot_cmd(
     lead_ramp_s: float = 0.0,
 ) -> float:
     """The altitude-rate command of the coordinated flare at time t (see the module doc)."""
+    return flare_command(
+        t_s, t_td_s, gear_h_ft, tau_s, sink_td_fps, k_h_per_s, max_sink_fps, lead_s,
+        entry_t_s, lead_ramp_s,
+    )[0]  # fmt: skip
+
+
+def flare_command(
+    t_s: float,
+    t_td_s: float,
+    gear_h_ft: float,
+    tau_s: float,
+    sink_td_fps: float,
+    k_h_per_s: float,
+    max_sink_fps: float,
+    lead_s: float = 0.0,
+    entry_t_s: float = -math.inf,
+    lead_ramp_s: float = 0.0,
+) -> tuple[float, float]:
+    """(altitude-rate command, height reference H(s)) of the coordinated flare at time t: the
+    command of :func:`flare_hdot_cmd` and the reference it was formed from (logged as
+    ``h_ref_ft``), computed once."""
     s = t_td_s - t_s
     if lead_ramp_s > 0.0:  # the lead fades in from the flare entry
         lead_s *= min(1.0, max(0.0, (t_s - entry_t_s) / lead_ramp_s))
@@ -84,7 +105,7 @@ def flare_hdot_cmd(
     hdot_ref = flare_reference(s - lead_s, tau_s, sink_td_fps)[1]
     h = max(0.0, gear_h_ft)
     cmd = hdot_ref + k_h_per_s * (h_ref - h)
-    return max(-(max_sink_fps + h / tau_s), min(0.0, cmd))
+    return max(-(max_sink_fps + h / tau_s), min(0.0, cmd)), h_ref
 
 
 def profile_tau_s(

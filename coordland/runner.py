@@ -34,7 +34,7 @@ from coordland.controllers.allocation.effectiveness import (
 from coordland.controllers.base import Controller, Observation, PitchCommand, References
 from coordland.coordination import Coordinator, FlareTarget, Guidance
 from coordland.errors import InputError
-from coordland.flare import flare_hdot_cmd, flare_reference
+from coordland.flare import flare_command
 from coordland.hooks import RunHooks
 from coordland.live.options import LiveOptions
 from coordland.log.background import LogWriter, open_run_log
@@ -122,7 +122,12 @@ def jsbsim_seed(seed: int, index: int) -> int:
     return int(state % 2_000_000_000) + 2
 
 
-def references(raw: list[float], alpha_trim_deg: float, guidance: Guidance | None) -> References:
+def references(
+    raw: list[float],
+    alpha_trim_deg: float,
+    guidance: Guidance | None,
+    flare_hdot_fps: float | None = None,
+) -> References:
     """The longitudinal references of this step: the coordination layer's when it is on (the
     flare law of systems/ still overrides them in the flare), else the glide-slope guidance of
     systems/ (ap/hdot-cmd-fps)."""
@@ -131,8 +136,8 @@ def references(raw: list[float], alpha_trim_deg: float, guidance: Guidance | Non
     if guidance is None:
         hdot_cmd = raw[V.I_HDOT_CMD]
     elif flare:
-        target = guidance.flare  # the coordinated flare, once this vehicle latched its time
-        hdot_cmd = raw[V.I_HDOT_CMD] if target is None else coordinated_flare_hdot(raw, target)
+        # the coordinated flare's command (coordinated_flare), once this vehicle latched its time
+        hdot_cmd = raw[V.I_HDOT_CMD] if flare_hdot_fps is None else flare_hdot_fps
     else:
         hdot_cmd = guidance.hdot_cmd_fps
     ratio = max(-1.0, min(1.0, hdot_cmd / vt)) if vt > 1.0 else 0.0
@@ -145,18 +150,14 @@ def references(raw: list[float], alpha_trim_deg: float, guidance: Guidance | Non
     )
 
 
-def coordinated_flare_hdot(raw: list[float], target: FlareTarget) -> float:
-    """The coordinated flare's altitude-rate command at this step (coordland/flare.py)."""
-    return flare_hdot_cmd(
+def coordinated_flare(raw: list[float], target: FlareTarget) -> tuple[float, float]:
+    """The coordinated flare at this step (coordland/flare.py): (altitude-rate command,
+    height reference of the main gear above the runway)."""
+    return flare_command(
         raw[V.I_T], target.t_td_s, raw[V.I_GEAR_H], target.tau_s, target.sink_td_fps,
         target.k_h_per_s, target.max_sink_fps, target.lead_s, target.entry_t_s,
         target.lead_ramp_s,
     )  # fmt: skip
-
-
-def flare_h_ref_ft(raw: list[float], target: FlareTarget) -> float:
-    """The coordinated flare's height reference (main gear above the runway) at this step."""
-    return flare_reference(target.t_td_s - raw[V.I_T], target.tau_s, target.sink_td_fps)[0]
 
 
 def observation(raw: list[float], dt_s: float, refs: References) -> Observation:
@@ -417,8 +418,13 @@ def _control_step(
         if f.status != STATUS_FLYING:
             continue
         veh, raw, g = f.vehicle, f.raw, f.guidance
-        refs = references(raw, veh.alpha_trim_deg, g)
-        if g is not None and g.flare is not None and refs.flare:  # at the controller rate
+        flare = (
+            coordinated_flare(raw, g.flare)
+            if g is not None and g.flare is not None and raw[V.I_FLARE] > 0.5
+            else None
+        )
+        refs = references(raw, veh.alpha_trim_deg, g, None if flare is None else flare[0])
+        if flare is not None:  # the coordinated flare, at the controller rate
             veh.command_guidance(refs.hdot_d_fps, refs.speed_cmd_kts)
         obs = observation(raw, ctrl_dt, refs)
         cmd = f.controller.step(obs if f.sense is None else f.sense(obs))
@@ -428,13 +434,12 @@ def _control_step(
         _apply(f, cmd, raw, t_s, ctrl_dt)
         telemetry = f.controller.telemetry()
         if telemetry is not None:
-            log.message(f.telemetry_topic or f"/{veh.name}/controller", t_s,
-                        {"t_s": t_s, **telemetry}, "coordland.ControllerTelemetry",
-                        TELEMETRY_SCHEMA)  # fmt: skip
+            log.message(f.telemetry_topic, t_s, {"t_s": t_s, **telemetry},
+                        "coordland.ControllerTelemetry", TELEMETRY_SCHEMA)  # fmt: skip
         if g is None:
             h_ref = raw[V.I_HREF]
-        elif g.flare is not None and refs.flare:
-            h_ref = flare_h_ref_ft(raw, g.flare)
+        elif flare is not None:
+            h_ref = flare[1]
         else:
             h_ref = g.h_cmd_ft
         name = veh.name

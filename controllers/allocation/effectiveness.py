@@ -65,7 +65,17 @@ def tvc_pitch_moment_lbsft(
     arm = _positive("nozzle_arm_ft", nozzle_arm_ft)
     z_e = _finite("nozzle_z_ft", nozzle_z_ft)
     d = _finite("tvc_rad", tvc_rad)
-    return -t * arm * math.sin(d) + t * z_e * math.cos(d)
+    return tvc_pitch_moment_unchecked(t, arm, z_e, d)
+
+
+def tvc_pitch_moment_unchecked(
+    thrust_lbs: float, nozzle_arm_ft: float, nozzle_z_ft: float, tvc_rad: float
+) -> float:
+    """:func:`tvc_pitch_moment_lbsft` **without its input checks**, for a caller whose inputs
+    are finite floats with ``nozzle_arm_ft`` > 0 (as :func:`pitch_effectiveness_pair`)."""
+    return -thrust_lbs * nozzle_arm_ft * math.sin(tvc_rad) + thrust_lbs * nozzle_z_ft * math.cos(
+        tvc_rad
+    )
 
 
 def pitch_effectiveness(

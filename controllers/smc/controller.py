@@ -44,7 +44,9 @@ import numpy as np
 
 from coordland.controllers.allocation.effectiveness import (
     pitch_effectiveness,
+    pitch_effectiveness_pair,
     tvc_pitch_moment_lbsft,
+    tvc_pitch_moment_unchecked,
 )
 from coordland.controllers.base import Observation, PitchCommand
 from coordland.errors import InputError
@@ -261,16 +263,14 @@ class SlidingModeController:
         cm_de, arm, z_e = self._cm_de, m.nozzle_arm_ft, self._z_e_ft
         elevator, tvc_deg = obs.elevator_deg, obs.tvc_deg
         tvc = tvc_deg * DEG
+        args = (cm_de, qbar, area, chord, thrust, arm, z_e, tvc)
         if self._b_checked and math.isfinite(qbar + thrust + tvc_deg):
             # the model's constants were checked at the first step and the state is finite:
-            # the unchecked forms, the same numbers (the effectiveness row of
-            # pitch_effectiveness_pair, the moment of tvc_pitch_moment_lbsft)
-            cos_t, sin_t = math.cos(tvc), math.sin(tvc)
-            m_tvc = -thrust * arm * sin_t + thrust * z_e * cos_t
-            b0, b1 = cm_de, -thrust * (arm * cos_t + z_e * sin_t) / qsc
+            # the unchecked forms of the same formulas, the same numbers
+            m_tvc = tvc_pitch_moment_unchecked(thrust, arm, z_e, tvc)
+            b0, b1 = pitch_effectiveness_pair(*args)
         else:  # InputError for what the formulas cannot use
             m_tvc = tvc_pitch_moment_lbsft(thrust, arm, z_e, tvc)
-            args = (cm_de, qbar, area, chord, thrust, arm, z_e, tvc)
             b0, b1 = (float(x) for x in pitch_effectiveness(*args))
             self._b_checked = True
         cm_ctrl_now = cm_de * elevator * DEG + m_tvc / qsc
