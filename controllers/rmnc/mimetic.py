@@ -46,6 +46,26 @@ MU_MIN, MU_MAX = 1e-12, 1e10  # clamp of the online damping
 MAX_TRIES = 8  # trial steps per LM iteration before giving up on that iteration
 
 
+def _sigmoid(x: FloatArray) -> FloatArray:
+    """The logistic function in the tanh form every path of the rough net uses (the same bits
+    as controllers/rmnc/network.py and the compiled kernels' references)."""
+    return 0.5 * (1.0 + np.tanh(0.5 * x))
+
+
+def _softplus_and_slope(x: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """softplus(x) (the width of the rough interval) and its derivative, the sigmoid."""
+    return np.logaddexp(0.0, x), _sigmoid(x)
+
+
+def _activation_and_slope(net: FloatArray, activation: str) -> tuple[FloatArray, FloatArray]:
+    """f(net) and f'(net) written through f, for the hidden layer's tanh or sigmoid."""
+    if activation == "tanh":
+        f = np.tanh(net)
+        return f, 1.0 - f * f
+    f = _sigmoid(net)
+    return f, f * (1.0 - f)
+
+
 def forward_jacobian(
     theta: FloatArray, xn: FloatArray, config: RoughNetConfig
 ) -> tuple[FloatArray, FloatArray]:
@@ -84,18 +104,12 @@ def forward_jacobian_t(
     """
     raw = unflatten(theta, config)
     m, n_o = xn.shape[0], config.n_outputs
-    sd_w = np.logaddexp(0.0, raw["D_W"])
-    sd_b = np.logaddexp(0.0, raw["D_b"])
-    sig_dw = 0.5 * (1.0 + np.tanh(0.5 * raw["D_W"]))  # softplus' = sigmoid
-    sig_db = 0.5 * (1.0 + np.tanh(0.5 * raw["D_b"]))
+    sd_w, sig_dw = _softplus_and_slope(raw["D_W"])
+    sd_b, sig_db = _softplus_and_slope(raw["D_b"])
     nu = xn @ (raw["W_L"] + sd_w).T + (raw["b_L"] + sd_b)
     nl = xn @ raw["W_L"].T + raw["b_L"]
-    if config.activation == "tanh":
-        fu, fl = np.tanh(nu), np.tanh(nl)
-        du, dl = 1.0 - fu * fu, 1.0 - fl * fl
-    else:
-        fu, fl = 0.5 * (1.0 + np.tanh(0.5 * nu)), 0.5 * (1.0 + np.tanh(0.5 * nl))
-        du, dl = fu * (1.0 - fu), fl * (1.0 - fl)
+    fu, du = _activation_and_slope(nu, config.activation)
+    fl, dl = _activation_and_slope(nl, config.activation)
     if config.combination == "average":
         h = 0.5 * (fu + fl)
         gu, gl = 0.5 * du, 0.5 * dl
@@ -182,19 +196,13 @@ def normal_equations(
     """
     raw = unflatten(theta, config)
     m, n_h, n_i = xn.shape[0], config.n_hidden, config.n_inputs
-    sd_w = np.logaddexp(0.0, raw["D_W"])
-    sd_b = np.logaddexp(0.0, raw["D_b"])
-    sig_dw = 0.5 * (1.0 + np.tanh(0.5 * raw["D_W"]))  # softplus' = sigmoid
-    sig_db = 0.5 * (1.0 + np.tanh(0.5 * raw["D_b"]))
+    sd_w, sig_dw = _softplus_and_slope(raw["D_W"])
+    sd_b, sig_db = _softplus_and_slope(raw["D_b"])
     xt = np.ascontiguousarray(xn.T)  # (n_i, m)
     nu = (raw["W_L"] + sd_w) @ xt + (raw["b_L"] + sd_b)[:, None]  # (H, m): samples innermost
     nl = raw["W_L"] @ xt + raw["b_L"][:, None]
-    if config.activation == "tanh":
-        fu, fl = np.tanh(nu), np.tanh(nl)
-        du, dl = 1.0 - fu * fu, 1.0 - fl * fl
-    else:
-        fu, fl = 0.5 * (1.0 + np.tanh(0.5 * nu)), 0.5 * (1.0 + np.tanh(0.5 * nl))
-        du, dl = fu * (1.0 - fu), fl * (1.0 - fl)
+    fu, du = _activation_and_slope(nu, config.activation)
+    fl, dl = _activation_and_slope(nl, config.activation)
     weighted = config.combination == "weighted"
     if not weighted:
         h = 0.5 * (fu + fl)
@@ -264,8 +272,7 @@ def normal_equations_compiled(
     b = np.concatenate([b_l + np.logaddexp(0.0, raw["D_b"]), b_l])
     net_ul = w @ xt + b[:, None]
     f = np.tanh(net_ul) if config.activation == "tanh" else 0.5 * (1.0 + np.tanh(0.5 * net_ul))
-    sig_dw = 0.5 * (1.0 + np.tanh(0.5 * raw["D_W"]))  # softplus' = sigmoid
-    sig_db = 0.5 * (1.0 + np.tanh(0.5 * raw["D_b"]))
+    sig_dw, sig_db = _sigmoid(raw["D_W"]), _sigmoid(raw["D_b"])  # softplus' = sigmoid
     beta = 0.5 * (1.0 + np.tanh(0.5 * raw["b_beta"])) if weighted else np.empty(0)
     nj = _ne_layout(config)[0]
     n_hid = nj.size
