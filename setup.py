@@ -17,6 +17,12 @@ setup(
             optional=True,
         ),
         Extension(
+            "coordland.controllers.allocation._wls",
+            sources=["controllers/allocation/_wls.c"],
+            extra_compile_args=["-O3", "-ffp-contract=off"],
+            optional=True,
+        ),
+        Extension(
             "coordland.controllers.rmnc._rough",
             sources=["controllers/rmnc/_rough.c"],
             extra_compile_args=["-O3", "-ffp-contract=off"],

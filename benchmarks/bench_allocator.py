@@ -10,6 +10,10 @@ allocated by
 2. ``solve_box_wls`` alone on the recorded normalised problems (plain Python floats),
 3. the same closed form written with numpy 2-element arrays (to show the small-array overhead),
 4. ``scipy.optimize.lsq_linear(method="bvls")`` on the stacked form of the same problems,
+5. where it is built, the compiled solver (controllers/allocation/_wls.c) on the same problems,
+   and the runner's whole allocation step both ways: the Python path of ``runner._apply``
+   (``pitch_effectiveness_pair``, ``control_moment``, ``allocate``, the active limits joined)
+   against the compiled step's ``apply`` on the same inputs (same bits: the row is checked),
 
 and the microseconds per step, the ratio to lsq_linear and the largest disagreement with it
 (normalised variables) are printed. Timings are the best of five passes (one pass for lsq_linear).
@@ -25,12 +29,18 @@ from collections import Counter
 import numpy as np
 from scipy.optimize import lsq_linear
 
+from coordland.controllers.allocation import allocator as allocator_module
 from coordland.controllers.allocation.allocator import (
     AllocatorConfig,
     PitchAllocator,
+    compiled_step,
+    control_moment,
     solve_box_wls,
 )
-from coordland.controllers.allocation.effectiveness import pitch_effectiveness
+from coordland.controllers.allocation.effectiveness import (
+    pitch_effectiveness,
+    pitch_effectiveness_pair,
+)
 
 DT_S = 0.025  # 40 Hz controller step
 # Ce500-like reference geometry (shared/notes/aircraft-and-controllers.md): S = 24.2 m^2,
@@ -40,10 +50,14 @@ CHORD_FT = 2.022 / 0.3048
 CM_DE_PER_RAD = -1.553
 
 
+RAW: list[tuple[float, float, float]] = []  # (qbar_psf, thrust_lbs, tvc_deg) of make_steps
+
+
 def make_steps(n: int, seed: int) -> list[tuple[np.ndarray, float, tuple[float, float]]]:
     """Slowly varying flight condition and demand, with noise; a stretch with no thrust."""
     rng = np.random.default_rng(seed)
     steps = []
+    RAW.clear()
     for k in range(n):
         t_s = k * DT_S
         qbar = 80.0 + 30.0 * math.sin(2.0 * math.pi * t_s / 60.0)
@@ -55,6 +69,7 @@ def make_steps(n: int, seed: int) -> list[tuple[np.ndarray, float, tuple[float, 
         v = 0.6 * math.sin(2.0 * math.pi * t_s / 10.0) + float(rng.normal(0.0, 0.005))
         pref = (2.0 * math.sin(2.0 * math.pi * t_s / 30.0), 0.0)
         steps.append((b, v, pref))
+        RAW.append((qbar, thrust, math.degrees(tvc_rad)))
     return steps
 
 
@@ -198,6 +213,44 @@ def main() -> None:
     )
     print(f"scipy lsq_linear bvls (stacked):     {t_lsq:8.2f} us/step  (over {m} steps)")
     print(f"max |x - x_lsq| (normalised): API {err_api:.1e}, numpy form {err_np:.1e}")
+    kernel = allocator_module._kernel_module
+    if kernel is None:
+        print(f"compiled allocation: not built ({allocator_module._kernel_problem})")
+        return
+    t_csolver = best_of(5, lambda: [kernel.solve_box_wls(*p) for p in probs]) / n * 1e6
+    print(f"solve_box_wls compiled:              {t_csolver:8.2f} us/step")
+    # the runner's step: an increment demand dcm over the last deflections (the SMC's kind)
+    z_e = -0.5
+    inputs = [
+        (k * DT_S, q, t, d, pref[0], pref[1], 0.05 * v)
+        for k, ((q, t, d), (_, v, pref)) in enumerate(zip(RAW, steps, strict=True))
+    ]
+
+    def runner_python() -> list[tuple]:
+        al = PitchAllocator(cfg)
+        rows = []
+        for t_s, q, t, d, p1, p2, dcm in inputs:
+            b = pitch_effectiveness_pair(
+                CM_DE_PER_RAD, max(q, 1.0), WING_AREA_FT2, CHORD_FT, max(t, 0.0), 20.0, z_e,
+                math.radians(d),
+            )  # fmt: skip
+            a = al.allocate(b, control_moment(b, *al.last_deg) + dcm, (p1, p2), DT_S)
+            rows.append((t_s, False, p1, p2, a.elevator_deg, a.tvc_deg, a.v_demand,
+                         a.v_achieved, ",".join(a.active_limits)))  # fmt: skip
+        return rows
+
+    def runner_compiled() -> list[tuple]:
+        step = compiled_step(PitchAllocator(cfg), CM_DE_PER_RAD, WING_AREA_FT2, CHORD_FT, 20.0, z_e)
+        apply = step.apply
+        return [apply(t_s, q, t, d, p1, p2, dcm, DT_S) for t_s, q, t, d, p1, p2, dcm in inputs]
+
+    same = runner_python() == runner_compiled()
+    t_rp = best_of(5, runner_python) / n * 1e6
+    t_rc = best_of(5, runner_compiled) / n * 1e6
+    print(
+        f"runner's allocation step: Python {t_rp:.2f} us/step, compiled {t_rc:.2f} us/step "
+        f"({t_rp / t_rc:.1f}x); same rows: {same}"
+    )
 
 
 if __name__ == "__main__":

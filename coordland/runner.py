@@ -25,6 +25,7 @@ from coordland.blas import single_blas_thread
 from coordland.controllers.allocation.allocator import (
     AllocatorConfig,
     PitchAllocator,
+    compiled_step,
     control_moment,
 )
 from coordland.controllers.allocation.effectiveness import (
@@ -98,6 +99,8 @@ class Flight:
     ground_since_s: float | None = None
     raw: list[float] = field(default_factory=list)  # the state read at the last controller step
     allocator: PitchAllocator | None = None
+    #: the compiled allocation step (controllers/allocation/_wls.c) where it is built, else None
+    allocation_step: Any = None
     command: tuple = ()  # the /V/command values of the last controller step
     coordination_encoder: RowEncoder | None = None
     guidance: Guidance | None = None  # the coordination layer's last references (held)
@@ -522,7 +525,7 @@ def _apply(f: Flight, cmd: PitchCommand, raw: list[float], t_s: float, dt_s: flo
         veh.command_pitch(None, None)
         e, t = raw[V.I_ELEV], raw[V.I_TVC]
         f.command = (t_s, True, e, t, e, t, 0.0, 0.0, "")
-        f.allocator = None
+        f.allocator = f.allocation_step = None
         return
     m = veh.model
     if f.allocator is None:
@@ -532,8 +535,25 @@ def _apply(f: Flight, cmd: PitchCommand, raw: list[float], t_s: float, dt_s: flo
             m.coefficients["Cm_de"], max(raw[V.I_QBAR], 1.0), m.wing_area_ft2, m.chord_ft,
             max(raw[V.I_THRUST], 0.0), m.nozzle_arm_ft, -m.nozzle_z_above_ft, math.radians(raw[V.I_TVC]),
         )  # fmt: skip
+        f.allocation_step = compiled_step(
+            f.allocator, m.coefficients["Cm_de"], m.wing_area_ft2, m.chord_ft, m.nozzle_arm_ft,
+            -m.nozzle_z_above_ft, veh.pitch_setters(),
+        )  # fmt: skip
+    step = f.allocation_step
+    if step is not None:  # the compiled step: the same numbers as the Python below, bit for bit
+        row = step.apply(
+            t_s, raw[V.I_QBAR], raw[V.I_THRUST], raw[V.I_TVC], cmd.elevator_deg, cmd.tvc_deg,
+            cmd.dcm, dt_s,
+        )  # fmt: skip
+        if row is not None:  # it also wrote the commands (Vehicle.command_pitch)
+            f.command = row
+            return
+        # an input it does not take: the checked Python path, from the same last deflections,
+        # for the rest of this flight
+        f.allocator.reset(*step.last)
+        f.allocation_step = None
     # raw is finite (_check_state) and the model was checked when this flight's allocator was
-    # made (the checked form below, once): the unchecked form, same numbers
+    # made (the checked form above, once): the unchecked form, same numbers
     b = pitch_effectiveness_pair(
         m.coefficients["Cm_de"], max(raw[V.I_QBAR], 1.0), m.wing_area_ft2, m.chord_ft,
         max(raw[V.I_THRUST], 0.0), m.nozzle_arm_ft, -m.nozzle_z_above_ft, math.radians(raw[V.I_TVC]),

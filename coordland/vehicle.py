@@ -182,6 +182,15 @@ class Vehicle:
             self._ext_elev.set_double_value(elevator_deg)
             self._ext_tvc.set_double_value(tvc_deg)
 
+    def pitch_setters(self) -> tuple[Callable[[float], object], ...]:
+        """The bound writers :meth:`command_pitch` uses for external commands, in its order
+        (``ap/pitch-mode``, elevator, nozzle): for the compiled allocation step."""
+        return (
+            self._pitch_mode.set_double_value,
+            self._ext_elev.set_double_value,
+            self._ext_tvc.set_double_value,
+        )
+
     def command_thrust(self, thrust_lbs: float | None) -> None:
         """A total-thrust command of a controller that commands the engines, or None for the
         autothrottle. The throttle comes from JSBSim's turbine law at steady state, thrust

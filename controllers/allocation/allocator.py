@@ -31,9 +31,11 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
+from coordland.controllers import compiled
 from coordland.errors import InputError
 
 _RAD_PER_DEG = math.pi / 180.0
@@ -82,6 +84,13 @@ class AllocatorConfig:
             val = getattr(self, name)
             if not _is_number(val) or not math.isfinite(val) or val <= 0.0:
                 raise InputError(f"{name}: must be a finite number > 0, got {val!r}")
+
+
+#: The constructor layout of controllers/allocation/_wls.c this module speaks (its KERNEL_VERSION).
+KERNEL_VERSION = 1
+_kernel_module, _kernel_problem = compiled.load(
+    "coordland.controllers.allocation._wls", KERNEL_VERSION
+)
 
 
 def _is_number(x: object) -> bool:
@@ -443,3 +452,40 @@ class PitchAllocator:
         if box[0] <= r1 <= box[1] and box[2] <= r2 <= box[3]:
             return self._finish(r1, r2, box, b1, b2, v)
         return self._solve(b1, b2, v, r1, r2, box)
+
+
+def compiled_step(
+    allocator: PitchAllocator,
+    cm_de_per_rad: float,
+    wing_area_ft2: float,
+    chord_ft: float,
+    nozzle_arm_ft: float,
+    nozzle_z_ft: float,
+    setters: tuple[Any, Any, Any] | None = None,
+) -> Any:
+    """The runner's allocation step compiled (controllers/allocation/_wls.c), starting from
+    ``allocator``'s configuration and last deflections, or None where the kernel is not built
+    (one warning per process; the caller flies ``allocator`` itself).
+
+    Its ``apply(t_s, qbar_psf, thrust_lbs, tvc_pos_deg, request_e, request_t, dcm, dt_s)`` is
+    :func:`pitch_effectiveness_pair` of the runner's arguments (``max(qbar, 1)``,
+    ``max(thrust, 0)``, the nozzle angle in radians), then :meth:`PitchAllocator.honour`
+    (``dcm`` None) or :meth:`PitchAllocator.allocate` of ``control_moment(B, last) + dcm``, the
+    same bits (tests/unit/test_allocation_kernel.py), returned as the ``/V/command`` row
+    ``(t_s, False, request_e, request_t, elevator_deg, tvc_deg, v_demand, v_achieved,
+    active_limits)``; None (nothing changed) for an input that is not a finite float or a
+    negative ``dt_s``, which the checked path then names. With ``setters`` (the bound
+    ``set_double_value`` of ``ap/pitch-mode`` and the two external commands) it also writes
+    them as :meth:`coordland.vehicle.Vehicle.command_pitch` does. ``last`` is the last
+    (elevator_deg, tvc_deg). The model's numbers must have passed
+    :func:`pitch_effectiveness`'s checks (the runner calls it once per flight).
+    """
+    if _kernel_module is None:
+        compiled.warn_fallback("allocation step", _kernel_problem, "about 8 us per call")
+        return None
+    a = allocator
+    return _kernel_module.Alloc(
+        a._lo1, a._hi1, a._lo2, a._hi2, a._a1, a._a2, a._r1_dps, a._r2_dps, a._gamma,
+        float(cm_de_per_rad), float(wing_area_ft2), float(chord_ft), float(nozzle_arm_ft),
+        float(nozzle_z_ft), a._u1_deg, a._u2_deg, math.hypot, *(setters or ()),
+    )  # fmt: skip

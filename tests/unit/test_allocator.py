@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 from scipy.optimize import lsq_linear
 
+from coordland.controllers.allocation import allocator as allocator_module
 from coordland.controllers.allocation.allocator import (
     LIMIT_NAMES,
     Allocation,
@@ -91,8 +92,16 @@ def random_problem(rng: np.random.Generator) -> tuple[float, ...]:
 
 
 # ---------------------------------------------------------------- the exact solver
+#: The Python solver and, where it is built, the compiled one of controllers/allocation/_wls.c
+#: (the runner flies that; tests/unit/test_allocation_kernel.py checks it is the same bits)
+SOLVERS = [pytest.param(solve_box_wls, id="python")]
+if allocator_module._kernel_module is not None:
+    SOLVERS.append(pytest.param(allocator_module._kernel_module.solve_box_wls, id="compiled"))
+
+
 @pytest.mark.unit
-def test_solver_matches_lsq_linear_on_5000_random_problems():
+@pytest.mark.parametrize("solve_box_wls", SOLVERS)
+def test_solver_matches_lsq_linear_on_5000_random_problems(solve_box_wls):
     rng = np.random.default_rng(20240503)
     worst_x = 0.0
     n_outside = 0
@@ -118,7 +127,8 @@ def test_solver_matches_lsq_linear_on_5000_random_problems():
 
 
 @pytest.mark.unit
-def test_near_corner_saturated_case_picks_the_right_edge():
+@pytest.mark.parametrize("solve_box_wls", SOLVERS)
+def test_near_corner_saturated_case_picks_the_right_edge(solve_box_wls):
     # Story: the obvious edge selection compares the four candidates' total costs. Here the
     # elevator is saturated (the demand is 33x what it can give), the nozzle has almost no
     # thrust (b2 = 1e-12) and its preferred point sits 4.4e-4 inside its upper limit. The

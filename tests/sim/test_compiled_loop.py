@@ -1,0 +1,45 @@
+"""The compiled pieces of the loop (issue 11) fly the same log as the Python reference paths.
+
+Each compiled piece is a transcription of a Python path that stays as its fallback (where the
+extension is not built). A run with the piece and a run with its fallback forced must give the
+same file, byte for byte, for controllers that exercise it. The full default missions of
+baseline, smc, fuzzy and rmnc were also compared before and after each piece landed
+(docs/design.md, "Cost of the loop").
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from coordland import runner
+from coordland.controllers.registry import ControllerOptions, controller_factory
+from coordland.paths import REPO_ROOT
+from coordland.runner import RunOptions, run_scenario
+from coordland.scenario import Scenario, load_scenario, resolve_scenario_path
+
+pytestmark = pytest.mark.sim
+
+SCRIPTS = REPO_ROOT / "scripts"
+DURATION_S = 15.0
+
+
+@pytest.fixture(scope="module")
+def scenario() -> Scenario:
+    return load_scenario(resolve_scenario_path(None, SCRIPTS), SCRIPTS)
+
+
+def _fly(scenario: Scenario, controller: str, path: Path) -> bytes:
+    make = controller_factory(controller, ControllerOptions())
+    run_scenario(scenario, make, controller, RunOptions(path, duration_s=DURATION_S))
+    return path.read_bytes()
+
+
+@pytest.mark.parametrize("controller", ["smc", "fuzzy"])
+def test_the_compiled_allocation_step_flies_the_python_log(
+    scenario: Scenario, controller: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    compiled = _fly(scenario, controller, tmp_path / "compiled.mcap")
+    monkeypatch.setattr(runner, "compiled_step", lambda *args, **kwargs: None)
+    assert _fly(scenario, controller, tmp_path / "python.mcap") == compiled
