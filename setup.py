@@ -23,6 +23,12 @@ setup(
             optional=True,
         ),
         Extension(
+            "coordland.controllers.smc._smc",
+            sources=["controllers/smc/_smc.c"],
+            extra_compile_args=["-O3", "-ffp-contract=off"],
+            optional=True,
+        ),
+        Extension(
             "coordland.controllers.rmnc._rough",
             sources=["controllers/rmnc/_rough.c"],
             extra_compile_args=["-O3", "-ffp-contract=off"],

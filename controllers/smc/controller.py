@@ -38,10 +38,11 @@ import json
 import math
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 
+from coordland.controllers import compiled
 from coordland.controllers.allocation.effectiveness import (
     pitch_effectiveness,
     pitch_effectiveness_pair,
@@ -59,6 +60,14 @@ LIMIT_DEG = 20.0  # paper Table 2: both pitch actuators within ±20 deg
 #: Time constant of the filtered differences (ḧ, γ̇, ḣ_d rate, V̇), s. Project choice: a few
 #: controller periods, well below the slowest surface (1/λ_α = 0.25 s).
 DIFF_TAU_S = 0.1
+#: The constructor layout of controllers/smc/_smc.c this module speaks (its KERNEL_VERSION).
+KERNEL_VERSION = 1
+_kernel_module, _kernel_problem = compiled.load("coordland.controllers.smc._smc", KERNEL_VERSION)
+#: the state the step carries, in the order of the kernel's state() (None: no value yet)
+_STATE = (
+    "_prev_hdot", "_prev_hdot_d", "_prev_gamma", "_prev_vt", "_rate_hdot", "_rate_hdot_d",
+    "_rate_gamma", "_rate_vt", "hddot_c_fps2", "gamma_c_deg", "alpha_c_deg", "f0_lbs",
+)  # fmt: skip
 
 
 @dataclass(frozen=True, slots=True)
@@ -160,6 +169,8 @@ class SlidingModeController:
     def __init__(self, params: SmcParams):
         self.p = params
         self._tel: dict[str, float | bool] = {}
+        self._kernel: Any = None
+        self._in_kernel = False  # the state is the kernel's (else these attributes')
 
     def reset(self, model: VehicleModel, seed: int) -> None:
         self.m = model
@@ -183,12 +194,56 @@ class SlidingModeController:
         self.f0_lbs: float | None = None
         self._b_checked = False  # the effectiveness inputs were validated once (first step)
         self._tel = {}
+        self._kernel = self._make_kernel()
+        self._in_kernel = False
+
+    def _make_kernel(self) -> Any:
+        """The compiled step (controllers/smc/_smc.c) for this run's parameters and model, or
+        None where it is not built (one warning per process; the Python step flies)."""
+        if _kernel_module is None:
+            compiled.warn_fallback("sliding-mode step", _kernel_problem, "about 6 us per call")
+            return None
+        p, m = self.p, self.m
+        return _kernel_module.Smc(
+            p.lambda_hdot_per_s, p.delta_hdot_fps2, p.epsilon_hdot_fps3, p.lambda_gamma_per_s,
+            p.delta_gamma_dps, p.epsilon_gamma_dps2, p.lambda_alpha_per_s, p.delta_alpha_dps,
+            p.epsilon_alpha_dps2, p.alpha_min_deg, p.alpha_max_deg, p.hddot_max_fps2,
+            p.gamma_max_abs_deg, p.speed_delta_kts, p.speed_epsilon_fps2, p.drag_tau_s,
+            p.flare_hdot_gain, p.flare_retard, m.wing_area_ft2, m.mass_slug, self._cl_alpha,
+            m.chord_ft, m.iyy_slugft2, self._cm0, self._cm_alpha, self._cm_q, self._cm_de,
+            m.nozzle_arm_ft, self._z_e_ft, DEG, 180.0 / math.pi, KT_TO_FPS, DIFF_TAU_S, LIMIT_DEG,
+        )  # fmt: skip
 
     def step(self, obs: Observation) -> PitchCommand:
-        p, m, dt = self.p, self.m, obs.dt_s
         if obs.wow:
             self._tel = {**self._tel, "on_ground": True}
             return PitchCommand(None, None)
+        kernel = self._kernel
+        if kernel is not None and self._b_checked:
+            # the compiled form of the unchecked branch below, the same bits
+            # (tests/unit/test_smc_kernel.py); None where that branch would not be taken
+            if not self._in_kernel:
+                kernel.set_state(tuple(getattr(self, name) for name in _STATE))
+                self._in_kernel = True
+            refs = obs.refs
+            out = kernel.step(
+                obs.dt_s, obs.vt_fps, obs.gamma_deg, obs.hdot_fps, refs.hdot_d_fps, refs.flare,
+                obs.qbar_psf, obs.alpha_deg, obs.q_dps, obs.thrust_lbs, obs.elevator_deg,
+                obs.tvc_deg, obs.vc_kts, refs.speed_cmd_kts,
+            )  # fmt: skip
+            if out is not None:
+                self._tel = out[2]
+                return PitchCommand(0.0, 0.0, out[0], out[1])
+        if self._in_kernel:  # back to the Python step: the state comes with it
+            for name, value in zip(_STATE, kernel.state(), strict=True):
+                setattr(self, name, value)
+            self._in_kernel = False
+        return self._step(obs)
+
+    def _step(self, obs: Observation) -> PitchCommand:
+        """The reference step (off the wheels): the checked forms at the first step and for a
+        non-finite input, the unchecked ones otherwise."""
+        p, m, dt = self.p, self.m, obs.dt_s
         vt = max(obs.vt_fps, 50.0)
         cos_g = max(math.cos(obs.gamma_deg * DEG), 0.5)
         refs = obs.refs

@@ -15,6 +15,7 @@ import pytest
 
 from coordland import runner
 from coordland.controllers.registry import ControllerOptions, controller_factory
+from coordland.controllers.smc.controller import SlidingModeController
 from coordland.paths import REPO_ROOT
 from coordland.runner import RunOptions, run_scenario
 from coordland.scenario import Scenario, load_scenario, resolve_scenario_path
@@ -43,3 +44,11 @@ def test_the_compiled_allocation_step_flies_the_python_log(
     compiled = _fly(scenario, controller, tmp_path / "compiled.mcap")
     monkeypatch.setattr(runner, "compiled_step", lambda *args, **kwargs: None)
     assert _fly(scenario, controller, tmp_path / "python.mcap") == compiled
+
+
+def test_the_compiled_sliding_mode_step_flies_the_python_log(
+    scenario: Scenario, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    compiled = _fly(scenario, "smc", tmp_path / "compiled.mcap")
+    monkeypatch.setattr(SlidingModeController, "_make_kernel", lambda self: None)
+    assert _fly(scenario, "smc", tmp_path / "python.mcap") == compiled

@@ -1,0 +1,133 @@
+"""The compiled sliding-mode step (controllers/smc/_smc.c) against the Python step.
+
+The controller flies the kernel after its first step whenever the Python step would take its
+unchecked branch; the kernel is that branch transcribed operation for operation, so commands
+and telemetry must be the same bits (a run's log is byte-identical whichever path flies).
+Checked on the controller check's observation sequence (steady, random and extreme states, a
+flare, touchdown) with moving thrust, nozzle and elevator, for the shipped and for random
+parameters, including switches between the paths in the middle of a run.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import struct
+
+import numpy as np
+import pytest
+
+from coordland.controllers.base import Observation
+from coordland.controllers.check import sample_observations
+from coordland.controllers.smc import controller as smc_module
+from coordland.controllers.smc.controller import (
+    DEFAULT_PARAMS,
+    SlidingModeController,
+    SmcParams,
+    load_smc_params,
+)
+from coordland.errors import InputError
+from coordland.model import VehicleModel
+
+pytestmark = pytest.mark.unit
+
+MODEL = VehicleModel(
+    "t", 260.5, 6.63, 311.6, 13440.0,
+    {"Cm_de": -1.553, "CL_alpha": 4.8, "Cm0": 0.02, "Cm_alpha": -0.7, "Cm_q": -9.0},
+    14.76, 1.64, 2,
+)  # fmt: skip
+
+
+def _observations(seed: int) -> list[Observation]:
+    rng = np.random.default_rng(seed)
+    out = []
+    for obs in sample_observations(400, seed=seed):
+        out.append(
+            dataclasses.replace(
+                obs,
+                thrust_lbs=float(rng.choice([0.0, -3.0, rng.uniform(200.0, 4000.0)])),
+                tvc_deg=rng.uniform(-20.0, 20.0),
+                elevator_deg=rng.uniform(-20.0, 20.0),
+                qbar_psf=float(rng.choice([0.2, rng.uniform(5.0, 120.0)])),
+                vt_fps=float(rng.choice([30.0, rng.uniform(120.0, 260.0)])),
+            )
+        )
+    return out
+
+
+def _bits(x: object) -> object:
+    if type(x) is float:
+        return struct.pack("<d", x)
+    if isinstance(x, dict):
+        return [(k, _bits(v)) for k, v in x.items()]  # the keys' order is the log's
+    return x
+
+
+def _fly(params: SmcParams, obs_seq: list[Observation], compiled: bool, switch_every: int = 0):
+    ctrl = SlidingModeController(params)
+    ctrl.reset(MODEL, 2)
+    if not compiled:
+        ctrl._kernel = None
+    out, in_kernel = [], 0
+    for k, obs in enumerate(obs_seq):
+        if switch_every and k % switch_every == 0:
+            ctrl._b_checked = False  # the checked Python step once: out of the kernel and back
+        cmd = ctrl.step(obs)
+        in_kernel += ctrl._in_kernel
+        row = (cmd.elevator_deg, cmd.tvc_deg, cmd.dcm, cmd.thrust_lbs, ctrl.telemetry())
+        out.append(tuple(_bits(x) for x in row))
+    return out, in_kernel
+
+
+def _random_params(rng: np.random.Generator) -> SmcParams:
+    base = load_smc_params(DEFAULT_PARAMS)
+    x = [v * 10.0 ** rng.uniform(-0.6, 0.6) for v in base.vector()]
+    return dataclasses.replace(
+        base.with_vector(x), flare_retard=bool(rng.integers(2)), flare_hdot_gain=rng.uniform(1, 3)
+    )
+
+
+def test_this_build_has_the_compiled_kernel() -> None:
+    assert smc_module._kernel_module is not None, smc_module._kernel_problem
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3, 4])
+def test_kernel_flies_the_python_step_bit_for_bit(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    params = load_smc_params(DEFAULT_PARAMS) if seed == 1 else _random_params(rng)
+    obs_seq = _observations(seed)
+    python, none = _fly(params, obs_seq, compiled=False)
+    compiled, used = _fly(params, obs_seq, compiled=True)
+    assert none == 0 and used > 300  # the kernel flew almost every step
+    assert compiled == python
+    switched, _ = _fly(params, obs_seq, compiled=True, switch_every=7)
+    assert switched == python  # the state moves between the paths unchanged
+
+
+def test_inputs_the_kernel_does_not_take_go_to_the_python_step() -> None:
+    params = load_smc_params(DEFAULT_PARAMS)
+    obs_seq = _observations(5)[:60]
+    ints = [dataclasses.replace(o, thrust_lbs=1500) for o in obs_seq]  # an int: not a float
+    python, _ = _fly(params, ints, compiled=False)
+    compiled, used = _fly(params, ints, compiled=True)
+    assert compiled == python and used == 0
+    bad = obs_seq[:30] + [dataclasses.replace(obs_seq[30], thrust_lbs=math.nan)]
+    for compiled_path in (False, True):
+        ctrl = SlidingModeController(params)
+        ctrl.reset(MODEL, 2)
+        if not compiled_path:
+            ctrl._kernel = None
+        with pytest.raises(InputError, match="thrust_lbs"):
+            for obs in bad:
+                ctrl.step(obs)
+
+
+def test_state_round_trip() -> None:
+    ctrl = SlidingModeController(load_smc_params(DEFAULT_PARAMS))
+    ctrl.reset(MODEL, 2)
+    kernel = ctrl._kernel
+    state = (None, 1.5, None, -2.0, 0.1, 0.2, 0.3, 0.4, 0.5, None, 4.0, None)
+    kernel.set_state(state)
+    assert kernel.state() == state
+    with pytest.raises(TypeError):
+        kernel.set_state(state[:-1])
