@@ -11,6 +11,12 @@ from setuptools import Extension, setup
 setup(
     ext_modules=[
         Extension(
+            "coordland._loop",
+            sources=["coordland/_loop.c"],
+            extra_compile_args=["-O3", "-ffp-contract=off"],
+            optional=True,
+        ),
+        Extension(
             "coordland.controllers.fuzzy._mamdani",
             sources=["controllers/fuzzy/_mamdani.c"],
             extra_compile_args=["-O3", "-ffp-contract=off"],

@@ -22,6 +22,7 @@ from coordland import geo
 from coordland import props as P
 from coordland import vehicle as V
 from coordland.blas import single_blas_thread
+from coordland.controllers import compiled
 from coordland.controllers.allocation.allocator import (
     AllocatorConfig,
     PitchAllocator,
@@ -107,6 +108,8 @@ class Flight:
     sense: Callable[[Observation], Observation] | None = None  # sensor model (coordland.hooks)
     thrust_commanded: bool = False  # the controller, not the autothrottle, sets the throttles
     telemetry_topic: str = ""  # /V/controller (made once, not per step)
+    #: the compiled per-vehicle work (coordland/_loop.c) where it is built, else None
+    loop_step: Any = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -185,6 +188,57 @@ def state_values(
         raw[V.I_THR], raw[V.I_THRUST], raw[V.I_WOW] > 0.5, raw[V.I_X], raw[V.I_Y], raw[V.I_LAT],
         raw[V.I_LON], h_ref_ft, refs.hdot_d_fps, refs.gamma_d_deg, refs.alpha_d_deg,
         refs.speed_cmd_kts, refs.flare,
+    )  # fmt: skip
+
+
+#: The constructor layout of coordland/_loop.c this module speaks (its KERNEL_VERSION).
+LOOP_KERNEL_VERSION = 1
+_loop_module, _loop_problem = compiled.load("coordland._loop", LOOP_KERNEL_VERSION)
+
+
+def loop_step(vehicle: V.Vehicle, env: dict[str, float], dt_s: float) -> Any:
+    """The compiled per-vehicle work (coordland/_loop.c) of one flight, or None where it is not
+    built (one warning per process; the Python functions above fly). ``read()`` is
+    :meth:`coordland.vehicle.Vehicle.raw_state` and the usual case of :func:`_check_state`,
+    ``observe(raw, guidance, flare_hdot)`` is :func:`references` then :func:`observation`,
+    ``state_row(raw, refs, h_ref, t_s)`` is :func:`state_values`: the same objects and bits
+    (tests/unit/test_loop_kernel.py). The two specs below say, field by field, what those
+    functions build."""
+    mod = _loop_module
+    if mod is None:
+        compiled.warn_fallback("loop step", _loop_problem, "a few us per vehicle-step")
+        return None
+    raw, scaled, flag = mod.K_RAW, mod.K_RAW_SCALED, mod.K_RAW_BOOL
+    ref = mod.K_REF_FIELD
+    obs_spec = (
+        ("t_s", raw, V.I_T), ("dt_s", mod.K_DT, 0), ("h_agl_ft", raw, V.I_H_AGL),
+        ("hdot_fps", raw, V.I_HDOT), ("alpha_deg", raw, V.I_ALPHA), ("gamma_deg", raw, V.I_GAMMA),
+        ("theta_deg", raw, V.I_THETA), ("q_dps", scaled, V.I_Q), ("vc_kts", raw, V.I_VC),
+        ("vt_fps", raw, V.I_VT), ("nz_g", raw, V.I_NZ), ("qbar_psf", raw, V.I_QBAR),
+        ("thrust_lbs", raw, V.I_THRUST), ("elevator_deg", raw, V.I_ELEV),
+        ("tvc_deg", raw, V.I_TVC), ("wow", flag, V.I_WOW), ("x_m", raw, V.I_X),
+        ("y_m", raw, V.I_Y), ("refs", mod.K_REFS, 0),
+    )  # fmt: skip
+    # state_values' order; the last five are References' hdot_d_fps, gamma_d_deg,
+    # alpha_d_deg, speed_cmd_kts, flare
+    row_spec = (
+        (mod.K_T, 0), (raw, V.I_H_AGL), (raw, V.I_H_SL), (raw, V.I_HDOT), (raw, V.I_ALPHA),
+        (raw, V.I_BETA), (raw, V.I_GAMMA), (raw, V.I_THETA), (raw, V.I_PHI), (raw, V.I_PSI),
+        (scaled, V.I_Q), (raw, V.I_VC), (raw, V.I_VT), (raw, V.I_NZ), (raw, V.I_QBAR),
+        (raw, V.I_ELEV), (raw, V.I_TVC), (raw, V.I_THR), (raw, V.I_THRUST), (flag, V.I_WOW),
+        (raw, V.I_X), (raw, V.I_Y), (raw, V.I_LAT), (raw, V.I_LON), (mod.K_HREF, 0),
+        (ref, 0), (ref, 1), (ref, 2), (ref, 3), (ref, 4),
+    )  # fmt: skip
+    limits = tuple(
+        float(env[k])
+        for k in ("max_bank_deg", "min_alpha_deg", "max_alpha_deg", "min_vc_kts_airborne",
+                  "max_cross_track_m", "max_h_agl_ft")
+    )  # fmt: skip
+    indices = (V.I_PHI, V.I_ALPHA, V.I_VC, V.I_Y, V.I_H_AGL, V.I_WOW, V.I_VT, V.I_FLARE,
+               V.I_HDOT_CMD, V.I_SPD_CMD)  # fmt: skip
+    return mod.Step(
+        *vehicle.readers(), limits, sum, Observation, References, obs_spec, row_spec, indices,
+        float(vehicle.alpha_trim_deg), float(dt_s), V.RAD_TO_DEG,
     )  # fmt: skip
 
 
@@ -289,6 +343,8 @@ def _run_scenario(
         sense = functools.partial(hooks.sense, i) if hooks is not None else None
         flights.append(Flight(veh, ctrl, sense=sense, telemetry_topic=f"/{spec.name}/controller"))
     env = scenario.envelope
+    for f in flights:
+        f.loop_step = loop_step(f.vehicle, env, ctrl_dt)
     duration = options.duration_s if options.duration_s is not None else scenario.duration_s
     n_steps = int(round(duration * scenario.fdm_rate_hz))
     substeps = scenario.substeps
@@ -402,8 +458,16 @@ def _control_step(
     coordination layer, then each controller; log all of it. A non-finite state ends the
     vehicle's flight before anything of it is logged."""
     for f in active:
-        f.raw = raw = f.vehicle.raw_state()
-        _check_state(f, raw, env, log, t_s)
+        step = f.loop_step
+        if step is None:
+            f.raw = raw = f.vehicle.raw_state()
+            _check_state(f, raw, env, log, t_s)
+            continue
+        f.raw, ok = step.read()
+        if ok:  # finite, off the wheels, inside the envelope: all _check_state would do is this
+            f.ground_since_s = None
+        else:
+            _check_state(f, f.raw, env, log, t_s)
     if coordinator is not None and coordinate:  # at the coordination rate; held in between
         raws = [f.raw for f in flights]  # a finished vehicle keeps broadcasting its last state
         guidance = coordinator.step(
@@ -426,10 +490,14 @@ def _control_step(
             if g is not None and g.flare is not None and raw[V.I_FLARE] > 0.5
             else None
         )
-        refs = references(raw, veh.alpha_trim_deg, g, None if flare is None else flare[0])
+        step = f.loop_step
+        if step is None:
+            refs = references(raw, veh.alpha_trim_deg, g, None if flare is None else flare[0])
+            obs = observation(raw, ctrl_dt, refs)
+        else:
+            refs, obs = step.observe(raw, g, None if flare is None else flare[0])
         if flare is not None:  # the coordinated flare, at the controller rate
             veh.command_guidance(refs.hdot_d_fps, refs.speed_cmd_kts)
-        obs = observation(raw, ctrl_dt, refs)
         cmd = f.controller.step(obs if f.sense is None else f.sense(obs))
         if not _finite_command(cmd):
             _finish(f, "divergence", f"controller returned a non-finite command {cmd}", log, t_s)
@@ -446,7 +514,10 @@ def _control_step(
         else:
             h_ref = g.h_cmd_ft
         name = veh.name
-        log.state(name, t_s, state_values(raw, refs, h_ref, t_s))
+        log.state(
+            name, t_s,
+            state_values(raw, refs, h_ref, t_s) if step is None else step.state_row(raw, refs, h_ref, t_s),
+        )  # fmt: skip
         log.command(name, t_s, f.command)
         if fix:
             log.fix(name, t_s, raw[V.I_LAT], raw[V.I_LON], raw[V.I_H_SL] * geo.FT_TO_M)

@@ -182,6 +182,11 @@ class Vehicle:
             self._ext_elev.set_double_value(elevator_deg)
             self._ext_tvc.set_double_value(tvc_deg)
 
+    def readers(self) -> tuple[tuple[Callable[[], float], ...], ...]:
+        """The bound readers :meth:`raw_state` and :meth:`structure_contact` call, in their
+        order (state, engines' thrust, structural contacts): for the compiled loop step."""
+        return self._state_getters, self._thrust_getters, self._structure_getters
+
     def pitch_setters(self) -> tuple[Callable[[float], object], ...]:
         """The bound writers :meth:`command_pitch` uses for external commands, in its order
         (``ap/pitch-mode``, elevator, nozzle): for the compiled allocation step."""

@@ -52,3 +52,12 @@ def test_the_compiled_sliding_mode_step_flies_the_python_log(
     compiled = _fly(scenario, "smc", tmp_path / "compiled.mcap")
     monkeypatch.setattr(SlidingModeController, "_make_kernel", lambda self: None)
     assert _fly(scenario, "smc", tmp_path / "python.mcap") == compiled
+
+
+@pytest.mark.parametrize("controller", ["baseline", "fuzzy"])
+def test_the_compiled_loop_step_flies_the_python_log(
+    scenario: Scenario, controller: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    compiled = _fly(scenario, controller, tmp_path / "compiled.mcap")
+    monkeypatch.setattr(runner, "loop_step", lambda *args, **kwargs: None)
+    assert _fly(scenario, controller, tmp_path / "python.mcap") == compiled

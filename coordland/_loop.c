@@ -1,0 +1,476 @@
+/* Compiled per-vehicle work of the runner's controller step (coordland/runner.py), for the
+   40 Hz loop (issue 11): the state read, the usual case of its checks, the references, the
+   Observation and the /V/state row. Each is the Python function it replaces done in C with
+   the same operations, so the same objects and bits: tests/unit/test_loop_kernel.py compares
+   them with runner.references, runner.observation, runner.state_values and Vehicle.raw_state,
+   and tests/sim/test_compiled_loop.py flies both paths to the same log bytes.
+
+   Step(getters, thrust_getters, structure_getters, env, sum, obs_type, refs_type, obs_spec,
+        row_spec, indices, alpha_trim_deg, dt_s, rad_to_deg)
+     getters: the bound readers of Vehicle.STATE_PROPS; thrust_getters, structure_getters: of
+       the engines' thrust and the structural contacts; env: (max_bank_deg, min_alpha_deg,
+       max_alpha_deg, min_vc_kts_airborne, max_cross_track_m, max_h_agl_ft); sum: Python's
+       builtin sum (the total thrust is sum() of the engines' values, as Vehicle.raw_state);
+       obs_type, refs_type: Observation and References (slotted dataclasses: their instances
+       are made as object.__new__ and filled through their slots, as their generated __init__
+       would); obs_spec, row_spec: (source, kind) per field, see runner._loop_kernel; indices:
+       (I_PHI, I_ALPHA, I_VC, I_Y, I_H_AGL, I_WOW, I_VT, I_FLARE, I_HDOT_CMD, I_SPD_CMD).
+   .read() -> (raw list, ok): ok True when the state is finite, no structural contact, off the
+       wheels and inside the envelope, where runner._check_state only clears ground_since_s;
+       else False, and the caller runs _check_state.
+   .observe(raw, guidance, flare_hdot) -> (References, Observation): runner.references and
+       runner.observation.
+   .state_row(raw, refs, h_ref, t_s) -> the /V/state tuple: runner.state_values. */
+
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <math.h>
+#include <structmember.h>
+
+#define KERNEL_VERSION 1
+#define MAX_FIELDS 64
+
+/* kinds of a field's source */
+enum { K_RAW, K_RAW_SCALED, K_RAW_BOOL, K_DT, K_REFS, K_T, K_HREF, K_REF_FIELD };
+
+enum { X_PHI, X_ALPHA, X_VC, X_Y, X_H_AGL, X_WOW, X_VT, X_FLARE, X_HDOT_CMD, X_SPD_CMD, N_X };
+
+typedef struct {
+    int kind;
+    Py_ssize_t src;    /* raw index, or the References field index for K_REF_FIELD */
+    Py_ssize_t offset; /* Observation slot offset (obs_spec only) */
+} Field;
+
+typedef struct {
+    PyObject_HEAD
+    PyObject *getters, *thrust, *structure, *sum, *obs_type, *refs_type, *alpha_trim, *dt;
+    PyObject *hdot_cmd_name, *speed_cmd_name;
+    double env[6], rad_to_deg;
+    Py_ssize_t x[N_X];
+    Field obs[MAX_FIELDS], row[MAX_FIELDS];
+    Py_ssize_t n_obs, n_row;
+    Py_ssize_t ref_offset[5]; /* References slots: hdot_d, gamma_d, alpha_d, speed_cmd, flare */
+} Step;
+
+static int slot_offset(PyObject *type, PyObject *name, Py_ssize_t *offset)
+{
+    PyObject *descr = PyDict_GetItemWithError(((PyTypeObject *)type)->tp_dict, name);
+    if (descr == NULL) {
+        if (!PyErr_Occurred())
+            PyErr_Format(PyExc_TypeError, "Step: %R has no slot %R", type, name);
+        return -1;
+    }
+    if (!Py_IS_TYPE(descr, &PyMemberDescr_Type) ||
+        ((PyMemberDescrObject *)descr)->d_member->type != T_OBJECT_EX ||
+        (((PyMemberDescrObject *)descr)->d_member->flags & READONLY)) {
+        PyErr_Format(PyExc_TypeError, "Step: %R.%U is not a writable object slot", type, name);
+        return -1;
+    }
+    *offset = ((PyMemberDescrObject *)descr)->d_member->offset;
+    return 0;
+}
+
+/* object.__new__(type) for a slotted class without a __new__ of its own, slots empty */
+static PyObject *new_instance(PyObject *type)
+{
+    PyTypeObject *tp = (PyTypeObject *)type;
+    return tp->tp_alloc(tp, 0);
+}
+
+static inline void set_slot(PyObject *obj, Py_ssize_t offset, PyObject *value)
+{
+    PyObject **slot = (PyObject **)((char *)obj + offset);
+    Py_XSETREF(*slot, value);
+}
+
+static inline double raw_at(PyObject *raw, Py_ssize_t i)
+{
+    return PyFloat_AS_DOUBLE(PyList_GET_ITEM(raw, i));
+}
+
+static PyObject *call_float(PyObject *getter)
+{
+    PyObject *v = PyObject_CallNoArgs(getter);
+    if (v == NULL || PyFloat_CheckExact(v)) return v;
+    PyObject *f = PyNumber_Float(v); /* a float subclass or a number: its float */
+    Py_DECREF(v);
+    return f;
+}
+
+static PyObject *Step_read(Step *S, PyObject *unused)
+{
+    (void)unused;
+    const Py_ssize_t n = PyTuple_GET_SIZE(S->getters);
+    const Py_ssize_t m = PyTuple_GET_SIZE(S->thrust);
+    PyObject *raw = PyList_New(n + 1);
+    if (raw == NULL) return NULL;
+    int finite = 1;
+    double total = 0.0;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        PyObject *v = call_float(PyTuple_GET_ITEM(S->getters, i));
+        if (v == NULL) goto fail;
+        PyList_SET_ITEM(raw, i, v);
+        const double x = PyFloat_AS_DOUBLE(v);
+        finite &= isfinite(x) && fabs(x) < 1e300;
+        total += x;
+    }
+    /* the total thrust as Vehicle.raw_state computes it: sum() of a list of the values */
+    PyObject *thrusts = PyList_New(m);
+    if (thrusts == NULL) goto fail;
+    for (Py_ssize_t j = 0; j < m; j++) {
+        PyObject *v = PyObject_CallNoArgs(PyTuple_GET_ITEM(S->thrust, j));
+        if (v == NULL) {
+            Py_DECREF(thrusts);
+            goto fail;
+        }
+        PyList_SET_ITEM(thrusts, j, v);
+    }
+    PyObject *thrust = PyObject_CallOneArg(S->sum, thrusts);
+    Py_DECREF(thrusts);
+    if (thrust == NULL) goto fail;
+    PyList_SET_ITEM(raw, n, thrust);
+    if (PyFloat_CheckExact(thrust)) {
+        const double x = PyFloat_AS_DOUBLE(thrust);
+        finite &= isfinite(x) && fabs(x) < 1e300;
+        total += x;
+    } else {
+        finite = 0; /* the Python check decides */
+    }
+    int ok = finite && isfinite(total);
+    if (ok) {
+        for (Py_ssize_t j = 0; j < PyTuple_GET_SIZE(S->structure); j++) {
+            PyObject *v = PyObject_CallNoArgs(PyTuple_GET_ITEM(S->structure, j));
+            if (v == NULL) goto fail;
+            const double c = PyFloat_AsDouble(v);
+            Py_DECREF(v);
+            if (c == -1.0 && PyErr_Occurred()) goto fail;
+            if (c > 0.5) {
+                ok = 0;
+                break;
+            }
+        }
+    }
+    if (ok) { /* off the wheels and inside the envelope (runner._check_envelope) */
+        const double *e = S->env;
+        const double alpha = raw_at(raw, S->x[X_ALPHA]);
+        ok = raw_at(raw, S->x[X_WOW]) < 0.5 && fabs(raw_at(raw, S->x[X_PHI])) <= e[0] &&
+             e[1] <= alpha && alpha <= e[2] && raw_at(raw, S->x[X_VC]) >= e[3] &&
+             fabs(raw_at(raw, S->x[X_Y])) <= e[4] && raw_at(raw, S->x[X_H_AGL]) <= e[5];
+    }
+    PyObject *out = PyTuple_New(2);
+    if (out == NULL) goto fail;
+    PyTuple_SET_ITEM(out, 0, raw);
+    PyTuple_SET_ITEM(out, 1, Py_NewRef(ok ? Py_True : Py_False));
+    return out;
+fail:
+    Py_DECREF(raw);
+    return NULL;
+}
+
+static int check_raw(Step *S, PyObject *raw)
+{
+    if (!PyList_CheckExact(raw) || PyList_GET_SIZE(raw) != PyTuple_GET_SIZE(S->getters) + 1) {
+        PyErr_SetString(PyExc_TypeError, "Step: raw must be the list read()/raw_state() made");
+        return -1;
+    }
+    for (Py_ssize_t i = 0; i < PyList_GET_SIZE(raw); i++) {
+        if (!PyFloat_Check(PyList_GET_ITEM(raw, i))) {
+            PyErr_SetString(PyExc_TypeError, "Step: raw must hold floats");
+            return -1;
+        }
+    }
+    return 0;
+}
+
+/* a field of one of the two specs, as a new reference */
+static PyObject *field_value(Step *S, const Field *f, PyObject *raw, PyObject *refs,
+                             PyObject *h_ref, PyObject *t_s)
+{
+    switch (f->kind) {
+    case K_RAW:
+        return Py_NewRef(PyList_GET_ITEM(raw, f->src));
+    case K_RAW_SCALED:
+        return PyFloat_FromDouble(raw_at(raw, f->src) * S->rad_to_deg);
+    case K_RAW_BOOL:
+        return Py_NewRef(raw_at(raw, f->src) > 0.5 ? Py_True : Py_False);
+    case K_DT:
+        return Py_NewRef(S->dt);
+    case K_REFS:
+        return Py_NewRef(refs);
+    case K_T:
+        return Py_NewRef(t_s);
+    case K_HREF:
+        return Py_NewRef(h_ref);
+    case K_REF_FIELD: {
+        PyObject *v = *(PyObject **)((char *)refs + S->ref_offset[f->src]);
+        if (v == NULL) {
+            PyErr_SetString(PyExc_AttributeError, "Step: a References field is not set");
+            return NULL;
+        }
+        return Py_NewRef(v);
+    }
+    }
+    PyErr_SetString(PyExc_SystemError, "Step: bad field kind");
+    return NULL;
+}
+
+static PyObject *Step_observe(Step *S, PyObject *const *args, Py_ssize_t nargs)
+{
+    if (nargs != 3) {
+        PyErr_Format(PyExc_TypeError, "observe() takes 3 arguments (%zd given)", nargs);
+        return NULL;
+    }
+    PyObject *raw = args[0], *guidance = args[1], *flare_hdot = args[2];
+    if (check_raw(S, raw) < 0) return NULL;
+    /* runner.references */
+    const double vt = raw_at(raw, S->x[X_VT]);
+    const int flare = raw_at(raw, S->x[X_FLARE]) > 0.5;
+    PyObject *hdot_cmd, *speed_cmd;
+    if (guidance == Py_None) {
+        hdot_cmd = Py_NewRef(PyList_GET_ITEM(raw, S->x[X_HDOT_CMD]));
+        speed_cmd = Py_NewRef(PyList_GET_ITEM(raw, S->x[X_SPD_CMD]));
+    } else {
+        if (!flare)
+            hdot_cmd = PyObject_GetAttr(guidance, S->hdot_cmd_name);
+        else if (flare_hdot == Py_None)
+            hdot_cmd = Py_NewRef(PyList_GET_ITEM(raw, S->x[X_HDOT_CMD]));
+        else
+            hdot_cmd = Py_NewRef(flare_hdot);
+        if (hdot_cmd == NULL) return NULL;
+        speed_cmd = PyObject_GetAttr(guidance, S->speed_cmd_name);
+        if (speed_cmd == NULL) {
+            Py_DECREF(hdot_cmd);
+            return NULL;
+        }
+    }
+    double ratio = 0.0;
+    if (vt > 1.0) {
+        const double h = PyFloat_AsDouble(hdot_cmd);
+        if (h == -1.0 && PyErr_Occurred()) goto fail_cmds;
+        const double q = h / vt;
+        const double lo = q < 1.0 ? q : 1.0;   /* min(1.0, q) */
+        ratio = lo > -1.0 ? lo : -1.0;         /* max(-1.0, ...) */
+    }
+    PyObject *gamma_d = PyFloat_FromDouble(asin(ratio) * S->rad_to_deg);
+    if (gamma_d == NULL) goto fail_cmds;
+    PyObject *refs = new_instance(S->refs_type);
+    if (refs == NULL) {
+        Py_DECREF(gamma_d);
+        goto fail_cmds;
+    }
+    set_slot(refs, S->ref_offset[0], hdot_cmd);
+    set_slot(refs, S->ref_offset[1], gamma_d);
+    set_slot(refs, S->ref_offset[2], Py_NewRef(S->alpha_trim));
+    set_slot(refs, S->ref_offset[3], speed_cmd);
+    set_slot(refs, S->ref_offset[4], Py_NewRef(flare ? Py_True : Py_False));
+    /* runner.observation */
+    PyObject *obs = new_instance(S->obs_type);
+    if (obs == NULL) {
+        Py_DECREF(refs);
+        return NULL;
+    }
+    for (Py_ssize_t i = 0; i < S->n_obs; i++) {
+        PyObject *v = field_value(S, &S->obs[i], raw, refs, Py_None, Py_None);
+        if (v == NULL) {
+            Py_DECREF(obs);
+            Py_DECREF(refs);
+            return NULL;
+        }
+        set_slot(obs, S->obs[i].offset, v);
+    }
+    PyObject *out = PyTuple_New(2);
+    if (out == NULL) {
+        Py_DECREF(obs);
+        Py_DECREF(refs);
+        return NULL;
+    }
+    PyTuple_SET_ITEM(out, 0, refs);
+    PyTuple_SET_ITEM(out, 1, obs);
+    return out;
+fail_cmds:
+    Py_DECREF(hdot_cmd);
+    Py_DECREF(speed_cmd);
+    return NULL;
+}
+
+static PyObject *Step_state_row(Step *S, PyObject *const *args, Py_ssize_t nargs)
+{
+    if (nargs != 4) {
+        PyErr_Format(PyExc_TypeError, "state_row() takes 4 arguments (%zd given)", nargs);
+        return NULL;
+    }
+    PyObject *raw = args[0], *refs = args[1];
+    if (check_raw(S, raw) < 0) return NULL;
+    if (!PyObject_TypeCheck(refs, (PyTypeObject *)S->refs_type)) {
+        PyErr_SetString(PyExc_TypeError, "state_row(): refs must be a References");
+        return NULL;
+    }
+    PyObject *row = PyTuple_New(S->n_row);
+    if (row == NULL) return NULL;
+    for (Py_ssize_t i = 0; i < S->n_row; i++) {
+        PyObject *v = field_value(S, &S->row[i], raw, refs, args[2], args[3]);
+        if (v == NULL) {
+            Py_DECREF(row);
+            return NULL;
+        }
+        PyTuple_SET_ITEM(row, i, v);
+    }
+    return row;
+}
+
+static int parse_spec(Step *S, PyObject *spec, Field *out, Py_ssize_t *n, int with_offsets,
+                      Py_ssize_t n_raw)
+{
+    if (!PyTuple_Check(spec) || PyTuple_GET_SIZE(spec) > MAX_FIELDS) {
+        PyErr_SetString(PyExc_TypeError, "Step: a spec must be a tuple of at most 64 fields");
+        return -1;
+    }
+    *n = PyTuple_GET_SIZE(spec);
+    for (Py_ssize_t i = 0; i < *n; i++) {
+        PyObject *item = PyTuple_GET_ITEM(spec, i);
+        PyObject *name = NULL;
+        int kind;
+        Py_ssize_t src;
+        if (with_offsets) {
+            if (!PyArg_ParseTuple(item, "Uin", &name, &kind, &src)) return -1;
+        } else {
+            if (!PyArg_ParseTuple(item, "in", &kind, &src)) return -1;
+        }
+        if (kind < K_RAW || kind > K_REF_FIELD ||
+            ((kind == K_RAW || kind == K_RAW_SCALED || kind == K_RAW_BOOL) &&
+             (src < 0 || src >= n_raw)) ||
+            (kind == K_REF_FIELD && (src < 0 || src >= 5))) {
+            PyErr_SetString(PyExc_ValueError, "Step: bad field in a spec");
+            return -1;
+        }
+        out[i].kind = kind;
+        out[i].src = src;
+        out[i].offset = 0;
+        if (with_offsets && slot_offset(S->obs_type, name, &out[i].offset) < 0) return -1;
+    }
+    return 0;
+}
+
+static int Step_init(Step *S, PyObject *args, PyObject *kwds)
+{
+    if (kwds != NULL && PyDict_GET_SIZE(kwds) > 0) {
+        PyErr_SetString(PyExc_TypeError, "Step() takes positional arguments only");
+        return -1;
+    }
+    PyObject *getters, *thrust, *structure, *env, *sum, *obs_type, *refs_type, *obs_spec,
+        *row_spec, *indices, *alpha_trim, *dt;
+    double rad_to_deg;
+    if (!PyArg_ParseTuple(args, "O!O!O!O!OO!O!O!O!O!O!O!d", &PyTuple_Type, &getters,
+                          &PyTuple_Type, &thrust, &PyTuple_Type, &structure, &PyTuple_Type, &env,
+                          &sum, &PyType_Type, &obs_type, &PyType_Type, &refs_type, &PyTuple_Type,
+                          &obs_spec, &PyTuple_Type, &row_spec, &PyTuple_Type, &indices,
+                          &PyFloat_Type, &alpha_trim, &PyFloat_Type, &dt, &rad_to_deg))
+        return -1;
+    if (PyTuple_GET_SIZE(env) != 6 || PyTuple_GET_SIZE(indices) != N_X) {
+        PyErr_SetString(PyExc_ValueError, "Step: env needs 6 limits and indices 10 indices");
+        return -1;
+    }
+    for (int i = 0; i < 6; i++) {
+        S->env[i] = PyFloat_AsDouble(PyTuple_GET_ITEM(env, i));
+        if (S->env[i] == -1.0 && PyErr_Occurred()) return -1;
+    }
+    const Py_ssize_t n_raw = PyTuple_GET_SIZE(getters) + 1;
+    for (int i = 0; i < N_X; i++) {
+        S->x[i] = PyLong_AsSsize_t(PyTuple_GET_ITEM(indices, i));
+        if (S->x[i] == -1 && PyErr_Occurred()) return -1;
+        if (S->x[i] < 0 || S->x[i] >= n_raw) {
+            PyErr_SetString(PyExc_ValueError, "Step: an index is outside the state");
+            return -1;
+        }
+    }
+    S->rad_to_deg = rad_to_deg;
+    Py_XSETREF(S->obs_type, Py_NewRef(obs_type));
+    Py_XSETREF(S->refs_type, Py_NewRef(refs_type));
+    static const char *ref_names[5] = {"hdot_d_fps", "gamma_d_deg", "alpha_d_deg",
+                                       "speed_cmd_kts", "flare"};
+    for (int i = 0; i < 5; i++) {
+        PyObject *name = PyUnicode_InternFromString(ref_names[i]);
+        if (name == NULL) return -1;
+        const int rc = slot_offset(refs_type, name, &S->ref_offset[i]);
+        Py_DECREF(name);
+        if (rc < 0) return -1;
+    }
+    if (parse_spec(S, obs_spec, S->obs, &S->n_obs, 1, n_raw) < 0 ||
+        parse_spec(S, row_spec, S->row, &S->n_row, 0, n_raw) < 0)
+        return -1;
+    Py_XSETREF(S->getters, Py_NewRef(getters));
+    Py_XSETREF(S->thrust, Py_NewRef(thrust));
+    Py_XSETREF(S->structure, Py_NewRef(structure));
+    Py_XSETREF(S->sum, Py_NewRef(sum));
+    Py_XSETREF(S->alpha_trim, Py_NewRef(alpha_trim));
+    Py_XSETREF(S->dt, Py_NewRef(dt));
+    Py_XSETREF(S->hdot_cmd_name, PyUnicode_InternFromString("hdot_cmd_fps"));
+    Py_XSETREF(S->speed_cmd_name, PyUnicode_InternFromString("speed_cmd_kts"));
+    if (S->hdot_cmd_name == NULL || S->speed_cmd_name == NULL) return -1;
+    return 0;
+}
+
+static void Step_dealloc(Step *S)
+{
+    Py_XDECREF(S->getters);
+    Py_XDECREF(S->thrust);
+    Py_XDECREF(S->structure);
+    Py_XDECREF(S->sum);
+    Py_XDECREF(S->obs_type);
+    Py_XDECREF(S->refs_type);
+    Py_XDECREF(S->alpha_trim);
+    Py_XDECREF(S->dt);
+    Py_XDECREF(S->hdot_cmd_name);
+    Py_XDECREF(S->speed_cmd_name);
+    Py_TYPE(S)->tp_free((PyObject *)S);
+}
+
+static PyMethodDef Step_methods[] = {
+    {"read", (PyCFunction)Step_read, METH_NOARGS, "read() -> (raw, ok)"},
+    {"observe", (PyCFunction)(void (*)(void))Step_observe, METH_FASTCALL,
+     "observe(raw, guidance, flare_hdot) -> (References, Observation)"},
+    {"state_row", (PyCFunction)(void (*)(void))Step_state_row, METH_FASTCALL,
+     "state_row(raw, refs, h_ref, t_s) -> the /V/state values"},
+    {NULL, NULL, 0, NULL},
+};
+
+static PyTypeObject StepType = {
+    PyVarObject_HEAD_INIT(NULL, 0)
+    .tp_name = "coordland._loop.Step",
+    .tp_doc = "The runner's per-vehicle state read, checks, references, observation, state row",
+    .tp_basicsize = sizeof(Step),
+    .tp_itemsize = 0,
+    .tp_flags = Py_TPFLAGS_DEFAULT,
+    .tp_new = PyType_GenericNew,
+    .tp_init = (initproc)Step_init,
+    .tp_dealloc = (destructor)Step_dealloc,
+    .tp_methods = Step_methods,
+};
+
+static struct PyModuleDef loop_module = {
+    PyModuleDef_HEAD_INIT,
+    .m_name = "_loop",
+    .m_doc = "Compiled per-vehicle work of the runner's controller step (coordland/_loop.c)",
+    .m_size = -1,
+};
+
+PyMODINIT_FUNC PyInit__loop(void)
+{
+    if (PyType_Ready(&StepType) < 0) return NULL;
+    PyObject *mod = PyModule_Create(&loop_module);
+    if (mod == NULL) return NULL;
+    if (PyModule_AddIntConstant(mod, "KERNEL_VERSION", KERNEL_VERSION) < 0 ||
+        PyModule_AddIntConstant(mod, "K_RAW", K_RAW) < 0 ||
+        PyModule_AddIntConstant(mod, "K_RAW_SCALED", K_RAW_SCALED) < 0 ||
+        PyModule_AddIntConstant(mod, "K_RAW_BOOL", K_RAW_BOOL) < 0 ||
+        PyModule_AddIntConstant(mod, "K_DT", K_DT) < 0 ||
+        PyModule_AddIntConstant(mod, "K_REFS", K_REFS) < 0 ||
+        PyModule_AddIntConstant(mod, "K_T", K_T) < 0 ||
+        PyModule_AddIntConstant(mod, "K_HREF", K_HREF) < 0 ||
+        PyModule_AddIntConstant(mod, "K_REF_FIELD", K_REF_FIELD) < 0 ||
+        PyModule_AddObjectRef(mod, "Step", (PyObject *)&StepType) < 0) {
+        Py_DECREF(mod);
+        return NULL;
+    }
+    return mod;
+}

@@ -1,0 +1,182 @@
+"""The compiled per-vehicle loop work (coordland/_loop.c) against the runner's Python functions.
+
+The runner flies the kernel where it is built: ``read()`` for Vehicle.raw_state and the usual
+case of _check_state, ``observe()`` for references + observation, ``state_row()`` for
+state_values. They must give the same objects (a value read is the same float object in the
+observation, the state row and the raw list, as in Python) and the same bits, so that a run's
+log is byte-identical whichever path flies. Checked here on random states (airborne, on the
+wheels, outside the envelope, non-finite, structural contact), with and without the
+coordination layer's guidance and the coordinated flare.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import struct
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from coordland import runner
+from coordland import vehicle as V
+from coordland.controllers.base import Observation, References
+from coordland.coordination import Guidance
+
+pytestmark = pytest.mark.unit
+
+ENV = {
+    "max_bank_deg": 60.0, "min_alpha_deg": -10.0, "max_alpha_deg": 25.0,
+    "min_vc_kts_airborne": 60.0, "max_cross_track_m": 300.0, "max_h_agl_ft": 5000.0,
+    "max_sink_rate_fps": 10.0,
+}  # fmt: skip
+DT_S = 0.025
+N_RAW = len(V.STATE_PROPS) + 1
+
+
+def _state(rng: np.random.Generator) -> list[float]:
+    """A plausible airborne state, then now and then one thing far off."""
+    raw = [float(x) for x in rng.normal(0.0, 1.0, N_RAW)]
+    raw[V.I_PHI] = rng.normal(0.0, 5.0)
+    raw[V.I_ALPHA] = rng.uniform(-2.0, 12.0)
+    raw[V.I_VC] = rng.uniform(90.0, 140.0)
+    raw[V.I_VT] = float(rng.choice([0.5, rng.uniform(150.0, 250.0)]))
+    raw[V.I_Y] = rng.normal(0.0, 10.0)
+    raw[V.I_H_AGL] = rng.uniform(0.0, 2500.0)
+    raw[V.I_WOW] = 0.0
+    raw[V.I_FLARE] = float(rng.random() < 0.3)
+    raw[V.I_HDOT_CMD] = float(rng.choice([rng.normal(-10.0, 5.0), -400.0, 400.0]))
+    kind = rng.integers(0, 12)
+    if kind == 0:
+        raw[V.I_WOW] = 1.0
+    elif kind == 1:
+        raw[V.I_PHI] = 75.0
+    elif kind == 2:
+        raw[V.I_ALPHA] = 30.0
+    elif kind == 3:
+        raw[V.I_VC] = 40.0
+    elif kind == 4:
+        raw[V.I_H_AGL] = 6000.0
+    elif kind == 5:
+        raw[int(rng.integers(0, N_RAW - 1))] = float(rng.choice([math.nan, math.inf]))
+    elif kind == 6:
+        raw[V.I_Y] = -400.0
+    return raw
+
+
+def _kernel(values: list[float], contact: list[float]):
+    getters = tuple((lambda v=v: v) for v in values[:-1])
+    thrust = (lambda: values[-1] * 0.25, lambda: values[-1] * 0.75)
+    structure = tuple((lambda c=c: c) for c in contact)
+    vehicle = SimpleNamespace(readers=lambda: (getters, thrust, structure), alpha_trim_deg=3.25)
+    return runner.loop_step(vehicle, ENV, DT_S), getters, thrust
+
+
+def _same(a: object, b: object) -> bool:
+    """The same object, or floats of the same bits (bools: the same singleton)."""
+    if type(a) is float and type(b) is float:
+        return struct.pack("<d", a) == struct.pack("<d", b)
+    return a is b
+
+
+def test_this_build_has_the_compiled_kernel() -> None:
+    assert runner._loop_module is not None, runner._loop_problem
+
+
+class _Log:
+    def __init__(self) -> None:
+        self.events: list[tuple] = []
+
+    def event(self, *args: object) -> None:
+        self.events.append(args)
+
+
+def test_read_is_the_state_read_and_ok_only_where_the_checks_do_nothing() -> None:
+    rng = np.random.default_rng(3)
+    n_ok = 0
+    for _ in range(3000):
+        values = _state(rng)
+        contact = [float(rng.random() < 0.05), 0.0]
+        kernel, getters, thrust = _kernel(values, contact)
+        raw, ok = kernel.read()
+        want = [g() for g in getters]
+        want.append(sum([g() for g in thrust]))
+        assert len(raw) == len(want) and all(map(_same, raw[:-1], want[:-1]))
+        assert struct.pack("<d", raw[-1]) == struct.pack("<d", want[-1])
+        # what the Python check does with this state
+        f = SimpleNamespace(
+            vehicle=SimpleNamespace(
+                structure_contact=lambda c=contact: any(x > 0.5 for x in c),
+                lane=None,
+            ),
+            status="flying", reason="", ground_since_s=7.0, off_runway="",
+        )  # fmt: skip
+        log = _Log()
+        try:
+            runner._check_state(f, raw, ENV, log, 10.0)  # type: ignore[arg-type]
+        except (AttributeError, TypeError):  # the ground branch wants a real lane: not "ok"
+            assert not ok
+            continue
+        quiet = f.status == "flying" and not log.events and f.ground_since_s is None
+        if ok:
+            assert quiet, (values, contact)
+        n_ok += ok
+        assert ok == (quiet and all(math.isfinite(x) for x in raw))
+    assert 800 < n_ok < 2200  # both answers were met often (5 in 12 states are nominal)
+
+
+def _guidance(rng: np.random.Generator) -> Guidance | None:
+    if rng.random() < 0.3:
+        return None
+    return Guidance(
+        h_cmd_ft=rng.uniform(0, 2000), hdot_cmd_fps=float(rng.normal(-10, 3)),
+        speed_cmd_kts=float(rng.uniform(100, 130)), on_glideslope=True, received={},
+        dropped=(), flare=None,
+    )  # fmt: skip
+
+
+def test_observe_and_state_row_are_the_python_functions() -> None:
+    rng = np.random.default_rng(4)
+    fields = [f.name for f in dataclasses.fields(Observation)]
+    ref_fields = [f.name for f in dataclasses.fields(References)]
+    for _ in range(2000):
+        values = [x if math.isfinite(x) else 1.0 for x in _state(rng)]
+        kernel, _, _ = _kernel(values, [0.0])
+        raw, _ = kernel.read()
+        g = _guidance(rng)
+        flare_hdot = float(rng.normal(-3, 1)) if rng.random() < 0.5 else None
+        refs, obs = kernel.observe(raw, g, flare_hdot)
+        want_refs = runner.references(raw, 3.25, g, flare_hdot)
+        want_obs = runner.observation(raw, DT_S, want_refs)
+        assert type(refs) is References and type(obs) is Observation
+        for name in ref_fields:
+            assert _same(getattr(refs, name), getattr(want_refs, name)) or (
+                name == "alpha_d_deg" and getattr(refs, name) == 3.25
+            ), name
+        for name in fields:
+            got, want = getattr(obs, name), getattr(want_obs, name)
+            if name == "refs":
+                assert got is refs
+            elif name == "dt_s":
+                assert got == DT_S
+            else:
+                assert _same(got, want), name
+        assert obs == want_obs and refs == want_refs  # the dataclasses' own comparison
+        h_ref = float(rng.normal(100, 10))
+        row = kernel.state_row(raw, refs, h_ref, raw[V.I_T])
+        want_row = runner.state_values(raw, refs, h_ref, raw[V.I_T])
+        assert len(row) == len(want_row) and all(map(_same, row, want_row))
+
+
+def test_the_kernel_refuses_what_is_not_its_raw_list() -> None:
+    kernel, _, _ = _kernel([1.0] * N_RAW, [])
+    raw, _ = kernel.read()
+    with pytest.raises(TypeError):
+        kernel.observe(raw[:-1], None, None)
+    with pytest.raises(TypeError):
+        kernel.observe([*raw[:-1], "x"], None, None)
+    refs, _ = kernel.observe(raw, None, None)
+    with pytest.raises(TypeError):
+        kernel.state_row(raw, object(), 0.0, 0.0)
+    assert refs.alpha_d_deg == 3.25
