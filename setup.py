@@ -11,6 +11,12 @@ from setuptools import Extension, setup
 setup(
     ext_modules=[
         Extension(
+            "coordland.log._walk",
+            sources=["coordland/log/_walk.c"],
+            extra_compile_args=["-O3"],
+            optional=True,
+        ),
+        Extension(
             "coordland._loop",
             sources=["coordland/_loop.c"],
             extra_compile_args=["-O3", "-ffp-contract=off"],

@@ -30,6 +30,7 @@ from mcap.exceptions import EndOfFile
 from mcap.opcode import Opcode
 from mcap.records import Channel, Chunk, Metadata, Schema
 
+from coordland.controllers import compiled
 from coordland.errors import InputError
 from coordland.log.fields import COMMAND_FIELDS, STATE_FIELDS, TOUCHDOWN_FIELDS
 from coordland.log.schemas import LOG_LEVELS
@@ -365,7 +366,32 @@ def _add_message(scan: _Scan, blob: bytes, body: int, end: int, wanted_ids: set[
         scan.data[channel_id].append(blob[body + _MESSAGE_FIXED : end])
 
 
+#: The interface of coordland/log/_walk.c this module speaks (its KERNEL_VERSION).
+WALK_KERNEL_VERSION = 1
+_walk_module, _walk_problem = compiled.load("coordland.log._walk", WALK_KERNEL_VERSION)
+
+
 def _scan_chunk(
+    scan: _Scan, data: bytes, wanted_topics: Container[str] | None, wanted_ids: set[int]
+) -> None:
+    """The records of one decompressed chunk: the compiled walk where it is built (the same
+    lists, tests/unit/test_log_walk.py), else :func:`_scan_chunk_python`."""
+    if _walk_module is None:
+        compiled.warn_fallback("log record walk", _walk_problem, "about 0.05 s per log read")
+        _scan_chunk_python(scan, data, wanted_topics, wanted_ids)
+        return
+    if type(data) is not bytes:
+        data = bytes(data)
+    walk, view, offset = _walk_module.walk, memoryview(data), 0
+    while True:  # it stops at each definition, which may make its channel wanted
+        stop = walk(data, offset, wanted_ids, scan.channels, scan.times, scan.data)
+        if stop is None:
+            return
+        offset, opcode, body, end = stop
+        _add_definition(scan, opcode, view[body:end], wanted_topics, wanted_ids)
+
+
+def _scan_chunk_python(
     scan: _Scan, data: bytes, wanted_topics: Container[str] | None, wanted_ids: set[int]
 ) -> None:
     view = memoryview(data)
@@ -425,6 +451,21 @@ def _table(
     key_order = tuple(names)
     floats = [i for i, kind in enumerate(fields.values()) if kind is float]
     try:
+        if (
+            _walk_module is not None
+            and len(floats) > 1
+            and all(kind in (float, bool) for kind in fields.values())
+        ):
+            # the compiled matrix path: None unless every row is the fields in order, with a
+            # number or null in each float field and a boolean in each bool field
+            packed = _walk_module.float_table(
+                rows, key_order, bytes(kind is bool for kind in fields.values())
+            )
+            if packed is not None:
+                grid = np.frombuffer(packed, dtype=np.float64).reshape(len(rows), len(names))
+                for i, (name, kind) in enumerate(fields.items()):
+                    columns[name] = grid[:, i] if kind is float else grid[:, i] != 0.0
+                return pd.DataFrame(columns, columns=names)
         if len(floats) > 1 and rows and all(map(key_order.__eq__, map(tuple, rows))):
             # every row has exactly the fields, in order (what the writer writes): the float
             # columns in one conversion; null -> NaN, as below
