@@ -20,7 +20,10 @@
        else False, and the caller runs _check_state.
    .observe(raw, guidance, flare_hdot) -> (References, Observation): runner.references and
        runner.observation.
-   .state_row(raw, refs, h_ref, t_s) -> the /V/state tuple: runner.state_values. */
+   .state_row(raw, refs, h_ref, t_s) -> the /V/state tuple: runner.state_values.
+
+   step_fdms(...): the FDM-rate stepping of the lockstep loop (runner._step_fdms_python is the
+   same in Python), see below. */
 
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -425,6 +428,60 @@ static void Step_dealloc(Step *S)
     Py_TYPE(S)->tp_free((PyObject *)S);
 }
 
+/* step_fdms(runs, wows, watch, alive, pos, end) -> None or (pos, kind): the FDM-rate work of
+   runner._run_scenario. Positions pos .. end-1 are (sub-step, vehicle) = divmod(pos, n) with n
+   = len(runs): for each vehicle i still alive (alive[i]), runs[i]() (FGFDMExec.run); a false
+   result stops here with kind 0 (the script ended); then, where watch[i] (no touchdown yet),
+   wows[i]() > 0.5 stops here with kind 1 (touchdown). The caller handles the event, updates
+   the flags and goes on from pos + 1. */
+static PyObject *step_fdms(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 6 || !PyTuple_Check(args[0]) || !PyTuple_Check(args[1]) ||
+        !PyByteArray_Check(args[2]) || !PyByteArray_Check(args[3])) {
+        PyErr_SetString(PyExc_TypeError,
+                        "step_fdms(tuple runs, tuple wows, bytearray watch, bytearray alive, "
+                        "int pos, int end)");
+        return NULL;
+    }
+    PyObject *runs = args[0], *wows = args[1];
+    const Py_ssize_t n = PyTuple_GET_SIZE(runs);
+    if (PyTuple_GET_SIZE(wows) != n || PyByteArray_GET_SIZE(args[2]) != n ||
+        PyByteArray_GET_SIZE(args[3]) != n) {
+        PyErr_SetString(PyExc_ValueError, "step_fdms: one entry per vehicle in each argument");
+        return NULL;
+    }
+    const Py_ssize_t pos = PyLong_AsSsize_t(args[4]), end = PyLong_AsSsize_t(args[5]);
+    if ((pos == -1 || end == -1) && PyErr_Occurred()) return NULL;
+    if (n == 0) Py_RETURN_NONE;
+    for (Py_ssize_t p = pos; p < end; p++) {
+        const Py_ssize_t i = p % n;
+        /* the flags are read at each step: the caller changes them between calls only */
+        if (!PyByteArray_AS_STRING(args[3])[i]) continue;
+        PyObject *r = PyObject_CallNoArgs(PyTuple_GET_ITEM(runs, i));
+        if (r == NULL) return NULL;
+        const int ok = PyObject_IsTrue(r);
+        Py_DECREF(r);
+        if (ok < 0) return NULL;
+        if (!ok) return Py_BuildValue("(ni)", p, 0);
+        if (PyByteArray_AS_STRING(args[2])[i]) {
+            PyObject *w = PyObject_CallNoArgs(PyTuple_GET_ITEM(wows, i));
+            if (w == NULL) return NULL;
+            const double x = PyFloat_AsDouble(w);
+            Py_DECREF(w);
+            if (x == -1.0 && PyErr_Occurred()) return NULL;
+            if (x > 0.5) return Py_BuildValue("(ni)", p, 1);
+        }
+    }
+    Py_RETURN_NONE;
+}
+
+static PyMethodDef module_methods[] = {
+    {"step_fdms", (PyCFunction)(void (*)(void))step_fdms, METH_FASTCALL,
+     "step_fdms(runs, wows, watch, alive, pos, end) -> None or (pos, kind) at an event"},
+    {NULL, NULL, 0, NULL},
+};
+
 static PyMethodDef Step_methods[] = {
     {"read", (PyCFunction)Step_read, METH_NOARGS, "read() -> (raw, ok)"},
     {"observe", (PyCFunction)(void (*)(void))Step_observe, METH_FASTCALL,
@@ -452,6 +509,7 @@ static struct PyModuleDef loop_module = {
     .m_name = "_loop",
     .m_doc = "Compiled per-vehicle work of the runner's controller step (coordland/_loop.c)",
     .m_size = -1,
+    .m_methods = module_methods,
 };
 
 PyMODINIT_FUNC PyInit__loop(void)

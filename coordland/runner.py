@@ -398,31 +398,24 @@ def _run_scenario(
                 f.vehicle.name,
             )
         t_s = 0.0
-        for k in range(n_steps + 1):
+        step_fdms = _step_fdms_python if _loop_module is None else _loop_module.step_fdms
+        k = 0
+        while k <= n_steps:  # one controller step, then its FDM steps (k .. k + substeps - 1)
             t_s = k * fdm_dt
-            if k % substeps == 0:
-                active = [f for f in flights if f.status == STATUS_FLYING]
-                if not active:
-                    break
-                if hooks is not None:
-                    hooks.step(t_s, [f.vehicle for f in flights], log)
-                _control_step(
-                    flights, active, coordinator, log, t_s, ctrl_dt, k % fix_every == 0, env,
-                    k % coord_every == 0,
-                )  # fmt: skip
-                # the FDM-rate work: one step and, until touchdown, one weight-on-wheels read
-                stepping = [
-                    (f, f.vehicle.fdm.run, f.vehicle.wow_value)
-                    for f in active
-                    if f.status == STATUS_FLYING
-                ]
-            for f, run, wow in stepping:
-                if f.status != STATUS_FLYING:  # ended earlier in this controller cycle
-                    continue
-                if not run():
-                    _finish(f, "time limit", "the JSBSim script ended", log, t_s)
-                elif f.touchdown_t_s is None and wow() > 0.5:  # touchdown, at the FDM rate
-                    _touchdown(f, env, log, t_s + fdm_dt)
+            active = [f for f in flights if f.status == STATUS_FLYING]
+            if not active:
+                break
+            if hooks is not None:
+                hooks.step(t_s, [f.vehicle for f in flights], log)
+            _control_step(
+                flights, active, coordinator, log, t_s, ctrl_dt, k % fix_every == 0, env,
+                k % coord_every == 0,
+            )  # fmt: skip
+            # the FDM-rate work: one step and, until touchdown, one weight-on-wheels read
+            stepping = [f for f in active if f.status == STATUS_FLYING]
+            fdms = _Stepping(stepping, step_fdms)
+            n_sub = min(substeps, n_steps + 1 - k)
+            fdms.run(0, 1, k, fdm_dt, env, log)  # this k's step, then its pose (as logged so far)
             if k % tf_every == 0:
                 log.pose(
                     t_s, [_pose(f, ref_lat, ref_lon, scenario.runway.elevation_ft) for f in flights]
@@ -430,6 +423,10 @@ def _run_scenario(
             if t_s >= next_progress_s:
                 next_progress_s = t_s + PROGRESS_PERIOD_S
                 progress.update(completed=t_s, status=_progress_status(flights))
+            if n_sub > 1:
+                fdms.run(1, n_sub, k, fdm_dt, env, log)
+            t_s = (k + n_sub - 1) * fdm_dt
+            k += substeps
         for f in flights:
             if f.status == STATUS_FLYING:
                 _finish(f, "time limit", f"not landed after {duration:g} s", log, t_s)
@@ -441,6 +438,67 @@ def _run_scenario(
     return RunResult(
         options.out_path, end, statuses, {f.vehicle.name: f.reason for f in flights}, sim_time_s=t_s
     )
+
+
+class _Stepping:
+    """The FDM steps of one controller cycle for the flights in ``stepping``, in lockstep: at
+    FDM step ``k + j`` each flight still flying steps once; a script that ends finishes its
+    flight ("time limit"), and the first weight on wheels is its touchdown. ``step`` is
+    coordland/_loop.c's ``step_fdms`` or :func:`_step_fdms_python` (the same)."""
+
+    def __init__(self, stepping: list[Flight], step: Callable[..., Any]) -> None:
+        self.flights = stepping
+        self.step = step
+        self.runs = tuple(f.vehicle.fdm.run for f in stepping)
+        self.wows = tuple(f.vehicle.wow_value for f in stepping)
+        self.watch = bytearray(f.touchdown_t_s is None for f in stepping)
+        self.alive = bytearray([1] * len(stepping))
+
+    def run(
+        self, j0: int, j1: int, k: int, fdm_dt: float, env: dict[str, float], log: LogWriter
+    ) -> None:
+        """FDM steps k + j0 .. k + j1 - 1."""
+        n = len(self.flights)
+        pos, end = j0 * n, j1 * n
+        while True:
+            event = self.step(self.runs, self.wows, self.watch, self.alive, pos, end)
+            if event is None:
+                return
+            pos, kind = event
+            j, i = divmod(pos, n)
+            f = self.flights[i]
+            t_s = (k + j) * fdm_dt
+            if kind == 0:
+                _finish(f, "time limit", "the JSBSim script ended", log, t_s)
+            else:  # touchdown, at the FDM rate
+                _touchdown(f, env, log, t_s + fdm_dt)
+            self.alive[i] = f.status == STATUS_FLYING
+            self.watch[i] = f.touchdown_t_s is None
+            pos += 1
+
+
+def _step_fdms_python(
+    runs: tuple[Callable[[], bool], ...],
+    wows: tuple[Callable[[], float], ...],
+    watch: bytearray,
+    alive: bytearray,
+    pos: int,
+    end: int,
+) -> tuple[int, int] | None:
+    """coordland/_loop.c's ``step_fdms`` in Python (where it is not built): steps positions
+    ``pos .. end - 1`` = (sub-step, vehicle) = divmod(position, len(runs)) of the vehicles
+    still ``alive``; stops at a script that ended, (position, 0), or, where ``watch``, at the
+    first weight on wheels, (position, 1)."""
+    n = len(runs)
+    for p in range(pos, end):
+        i = p % n
+        if not alive[i]:
+            continue
+        if not runs[i]():
+            return p, 0
+        if watch[i] and wows[i]() > 0.5:
+            return p, 1
+    return None
 
 
 def _control_step(

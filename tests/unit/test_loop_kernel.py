@@ -180,3 +180,50 @@ def test_the_kernel_refuses_what_is_not_its_raw_list() -> None:
     with pytest.raises(TypeError):
         kernel.state_row(raw, object(), 0.0, 0.0)
     assert refs.alpha_d_deg == 3.25
+
+
+def test_step_fdms_is_the_python_stepping() -> None:
+    """The same calls, in the same order, and the same stop at a script's end or a touchdown."""
+    rng = np.random.default_rng(8)
+    for _ in range(300):
+        n = int(rng.integers(1, 4))
+        ends = [int(rng.integers(0, 40)) for _ in range(n)]
+        downs = [int(rng.integers(0, 40)) for _ in range(n)]
+        watch0 = rng.integers(0, 2, n).tolist()
+        alive0 = [1] * n
+        alive0[int(rng.integers(0, n))] = int(rng.integers(0, 2))
+        start = int(rng.integers(0, 3)) * n
+        results = []
+        for step in (runner._loop_module.step_fdms, runner._step_fdms_python):
+            calls: list[tuple[str, int]] = []
+            counts = [0] * n
+
+            def make_run(i: int, calls: list = calls, counts: list = counts, ends=ends):
+                def run() -> bool:
+                    calls.append(("run", i))
+                    counts[i] += 1
+                    return counts[i] < ends[i]
+
+                return run
+
+            def make_wow(i: int, calls: list = calls, counts: list = counts, downs=downs):
+                def wow() -> float:
+                    calls.append(("wow", i))
+                    return 1.0 if counts[i] >= downs[i] else 0.0
+
+                return wow
+
+            runs = tuple(make_run(i) for i in range(n))
+            wows = tuple(make_wow(i) for i in range(n))
+            watch, alive = bytearray(watch0), bytearray(alive0)
+            events, pos = [], start
+            while True:
+                event = step(runs, wows, watch, alive, pos, 15 * n)
+                if event is None:
+                    break
+                events.append(event)
+                p, kind = event
+                (alive if kind == 0 else watch)[p % n] = 0
+                pos = p + 1
+            results.append((calls, events))
+        assert results[0] == results[1]
