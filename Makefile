@@ -10,7 +10,7 @@ STAMP := $(VENV)/.installed
 setup: $(STAMP)
 
 # the C sources too: an edited kernel is rebuilt by `make setup` (pip install -e runs build_ext)
-$(STAMP): pyproject.toml $(wildcard controllers/*/*.c)
+$(STAMP): pyproject.toml setup.py $(wildcard controllers/*/*.c coordland/*/*.c coordland/*/*.h)
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e ".[dev]"

@@ -22,5 +22,12 @@ setup(
             extra_compile_args=["-O3", "-ffp-contract=off"],
             optional=True,
         ),
+        Extension(
+            "coordland.log._logread",
+            sources=["coordland/log/_logread.c"],
+            depends=["coordland/log/_pow5.h"],
+            extra_compile_args=["-O3", "-ffp-contract=off"],
+            optional=True,
+        ),
     ]
 )

@@ -29,14 +29,20 @@ def load(module: str, version: int) -> tuple[Any, str]:
     return mod, ""
 
 
-def warn_fallback(what: str, problem: str, slower: str) -> None:
-    """One RuntimeWarning per ``what`` per process: the compiled ``what`` is ``problem``."""
+def warn_fallback(
+    what: str,
+    problem: str,
+    slower: str,
+    instead: str = "the numpy path flies instead (same result within the tested tolerance",
+) -> None:
+    """One RuntimeWarning per ``what`` per process: the compiled ``what`` is ``problem``;
+    ``instead`` says what runs in its place (up to the bracketed ``slower``)."""
     if what in _warned:
         return
     _warned.add(what)
     warnings.warn(
-        f"coordland: the compiled {what} is {problem}; the numpy path flies instead (same "
-        f"result within the tested tolerance, {slower}; `make setup` builds the kernel)",
+        f"coordland: the compiled {what} is {problem}; {instead}, {slower}; `make setup` "
+        "builds the kernel)",
         RuntimeWarning,
         stacklevel=4,
     )

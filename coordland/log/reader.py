@@ -30,6 +30,7 @@ from mcap.exceptions import EndOfFile
 from mcap.opcode import Opcode
 from mcap.records import Channel, Chunk, Metadata, Schema
 
+from coordland.controllers import compiled
 from coordland.errors import InputError
 from coordland.log.fields import COMMAND_FIELDS, STATE_FIELDS, TOUCHDOWN_FIELDS
 from coordland.log.schemas import LOG_LEVELS
@@ -44,6 +45,9 @@ _LEVEL_NAMES = {code: name for name, code in LOG_LEVELS.items()}
 EVENT_COLUMNS = ("t_s", "vehicle", "level", "text")
 _BARE_MINUS_ZERO = re.compile(rb"-0[,}\]]")  # one regex pass: 5x faster than three `in`
 PARTIAL_HINT = "allow_partial=True (on the command line: --allow-partial) reads what is complete"
+#: The function layout of coordland/log/_logread.c this module speaks (its KERNEL_VERSION).
+KERNEL_VERSION = 1
+_kernel_module, _kernel_problem = compiled.load("coordland.log._logread", KERNEL_VERSION)
 
 
 @dataclass(frozen=True)
@@ -139,6 +143,8 @@ def _scan(blob: bytes, wanted: Iterable[str] | RunTopics | None) -> _Scan:
     ``allow_partial`` keeps every readable chunk before and after the damage. ``scan.damage`` says
     what was found (the first entry is the one reported).
     """
+    if _kernel_module is None:
+        _warn_no_kernel()
     scan = _Scan()
     wanted_topics: Container[str] | None = (
         None if wanted is None else wanted if isinstance(wanted, RunTopics) else set(wanted)
@@ -368,8 +374,30 @@ def _add_message(scan: _Scan, blob: bytes, body: int, end: int, wanted_ids: set[
 def _scan_chunk(
     scan: _Scan, data: bytes, wanted_topics: Container[str] | None, wanted_ids: set[int]
 ) -> None:
+    """The records of one decompressed chunk: the compiled walk takes the messages of known
+    channels, and hands every other record (definitions, damage, a channel not defined yet) to
+    :func:`_walk_py`, one at a time; without the kernel :func:`_walk_py` walks it all."""
+    if _kernel_module is None:
+        _walk_py(scan, data, 0, wanted_topics, wanted_ids)
+        return
+    walk, end, offset = _kernel_module.walk, len(data), 0
+    while offset < end:
+        offset = walk(data, offset, wanted_ids, scan.channels, scan.times, scan.data)
+        if offset < end:
+            offset = _walk_py(scan, data, offset, wanted_topics, wanted_ids, one=True)
+
+
+def _walk_py(
+    scan: _Scan,
+    data: bytes,
+    offset: int,
+    wanted_topics: Container[str] | None,
+    wanted_ids: set[int],
+    one: bool = False,
+) -> int:
+    """Walk the records of a chunk from ``offset`` (``one``: that record only); the offset after."""
     view = memoryview(data)
-    offset, end = 0, len(data)
+    end = len(data)
     unpack_record, unpack_message = _RECORD_HEADER.unpack_from, _MESSAGE_HEADER.unpack_from
     times, blobs = scan.times, scan.data
     message = Opcode.MESSAGE
@@ -391,6 +419,9 @@ def _scan_chunk(
                 blobs.setdefault(channel_id, []).append(data[body + _MESSAGE_FIXED : offset])
         elif opcode in (Opcode.CHANNEL, Opcode.SCHEMA):
             _add_definition(scan, opcode, view[body:offset], wanted_topics, wanted_ids)
+        if one:
+            break
+    return offset
 
 
 def _decode(scan: _Scan, channel: Channel, where: str, exact_floats: bool) -> tuple[Any, Any]:
@@ -462,6 +493,63 @@ def _table(
     return pd.DataFrame(columns, columns=names)
 
 
+def _layout(fields: dict[str, type]) -> tuple[tuple[bytes, ...], str] | None:
+    """The writer's text before each value (``{"t_s":``, ``,"h_agl_ft":``, ...) and the kinds
+    ('f' float, 'b' bool, 's' str) for the compiled table parser; None for another field type."""
+    kinds = {float: "f", bool: "b", str: "s"}
+    if any(kind not in kinds for kind in fields.values()):
+        return None
+    keys = tuple(
+        (b"{" if i == 0 else b",") + orjson.dumps(name) + b":" for i, name in enumerate(fields)
+    )
+    return keys, "".join(kinds[kind] for kind in fields.values())
+
+
+def _compiled_table(scan: _Scan, channel: Channel, fields: dict[str, type]) -> pd.DataFrame | None:
+    """The table of one channel from the compiled parser, or None: no kernel, no messages, not
+    JSON, or a payload not exactly of the writer's shape (``_logread.c``, ``parse_table``). The
+    same table :func:`_table` makes of :func:`_decode`'s rows, bit for bit
+    (tests/unit/test_log_kernel.py)."""
+    if _kernel_module is None:
+        return None
+    blobs = scan.data.get(channel.id, [])
+    if not blobs or channel.message_encoding != "json":
+        return None
+    layout = _layout(fields)
+    if layout is None:
+        return None
+    parsed = _kernel_module.parse_table(blobs, *layout)
+    if parsed is None:
+        return None
+    buffer, strings = parsed
+    n = len(blobs)
+    matrix = np.frombuffer(buffer, dtype=np.float64).reshape(-1, n)
+    times = np.asarray(scan.times.get(channel.id, []), dtype=np.int64)
+    order = np.argsort(times, kind="stable")
+    if np.any(order != np.arange(n)):  # as _decode: rows sorted by log time
+        matrix = matrix[:, order]
+        strings = [[column[i] for i in order] for column in strings]
+    columns: dict[str, Any] = {}
+    numbers, texts = iter(matrix), iter(strings)
+    for name, kind in fields.items():
+        if kind is float:
+            columns[name] = next(numbers)
+        elif kind is bool:
+            columns[name] = next(numbers) != 0.0
+        else:
+            columns[name] = pd.Series(next(texts), dtype=str)
+    return pd.DataFrame(columns, columns=list(fields))
+
+
+def _warn_no_kernel() -> None:
+    compiled.warn_fallback(
+        "run-log reader",
+        _kernel_problem,
+        "about 2x slower a read",
+        instead="the Python reader runs instead (the same tables, bit for bit",
+    )
+
+
 def _check_complete(scan: _Scan, where: str, allow_partial: bool) -> bool:
     end = scan.metadata.get("run_end", {})
     if scan.damage:
@@ -518,8 +606,11 @@ def read_run(path: Path, *, allow_partial: bool = False, commands: bool = True) 
             (command, "command", COMMAND_FIELDS),
         ):
             channel = topics.get(f"/{v}/{suffix}") if suffix != "command" or commands else None
-            rows = _decode(scan, channel, where, True)[1] if channel else []
-            table[v] = _table(rows, fields, where, f"/{v}/{suffix}")
+            frame = _compiled_table(scan, channel, fields) if channel else None
+            if frame is None:  # no kernel, or not exactly the writer's shape: orjson decodes
+                rows = _decode(scan, channel, where, True)[1] if channel else []
+                frame = _table(rows, fields, where, f"/{v}/{suffix}")
+            table[v] = frame
         channel = topics.get(f"/{v}/touchdown")
         if channel is not None:
             rows = _decode(scan, channel, where, True)[1]

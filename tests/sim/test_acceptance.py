@@ -4,12 +4,17 @@ both actuators inside ±20 deg (paper Table 2) at all times, and the team touche
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+import orjson
 import pytest
+from mcap.reader import make_reader
 
 from coordland.cli import main
+from coordland.log.fields import STATE_FIELDS
 from coordland.log.reader import RunLog, read_run
 from coordland.metrics import compute_metrics
 
@@ -78,3 +83,24 @@ def test_coordinated_touchdown(runs: dict[str, Path], controller: str) -> None:
     times = [td["t_s"] for td in run.touchdown.values()]
     assert len(times) == 3
     assert max(times) - min(times) <= 1.0
+
+
+@pytest.mark.parametrize("controller", CONTROLLERS)
+def test_compiled_reader_reads_the_full_mission_as_the_python_reader(
+    runs: dict[str, Path], controller: str, readers_agree: Callable[..., Any]
+) -> None:
+    """Issue 11: the compiled walk and table parser (coordland/log/_logread.c) give the tables
+    of the Python reader bit for bit on a whole mission (approach, flare, touchdown, roll-out);
+    the mcap library's own reader is the cross-check of the state values."""
+    for commands in (True, False):
+        run = readers_agree(runs[controller], commands=commands)
+        assert isinstance(run, RunLog) and run.complete
+    with runs[controller].open("rb") as f:
+        rows = [orjson.loads(m.data) for _, c, m in make_reader(f).iter_messages(["/a2/state"])]
+    frame = run.state["a2"]
+    assert len(rows) == len(frame) > 8000
+    for name, kind in STATE_FIELDS.items():
+        want = np.array([row[name] for row in rows], dtype=np.float64 if kind is float else bool)
+        got = frame[name].to_numpy()
+        assert np.array_equal(got.view(np.uint64) if kind is float else got,
+                              want.view(np.uint64) if kind is float else want), name  # fmt: skip

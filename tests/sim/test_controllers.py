@@ -78,7 +78,7 @@ def test_allocator_limits_are_the_jsbsim_actuators(model: VehicleModel) -> None:
         assert limits == (-20.0, 20.0)  # paper Table 2
 
 
-def test_mimetic_network_takes_over_from_the_teacher(tmp_path) -> None:  # type: ignore[no-untyped-def]
+def test_mimetic_network_takes_over_from_the_teacher(tmp_path, readers_agree) -> None:  # type: ignore[no-untyped-def]
     """Fig. 2: the rough network learns online beside the fuzzy teacher and takes command once
     its error has stayed under 2 % of the output range for 10 s; /V/controller shows when."""
     from coordland.log.reader import read_topic
@@ -97,3 +97,4 @@ def test_mimetic_network_takes_over_from_the_teacher(tmp_path) -> None:  # type:
         assert 10.0 <= t_over <= 30.0
         late = tel[in_command]
         assert (late["nn_error_frac"] < 0.04).all()  # under the 2x hand-back factor
+    readers_agree(path)  # the compiled reader's tables are the Python reader's (issue 11)

@@ -11,7 +11,9 @@ complete, and what is read is only ever the original values.
 from __future__ import annotations
 
 import random
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import pytest
 from mcap.reader import make_reader
@@ -95,3 +97,19 @@ def test_random_flips_in_a_real_log(real_log: Path, tmp_path: Path) -> None:
             want = original.state[v]
             got = partial.state[v]
             assert got.values.tolist() == want[want["t_s"].isin(got["t_s"])].values.tolist()
+
+
+def test_cut_short_real_log_reads_as_the_python_reader(
+    real_log: Path, tmp_path: Path, readers_agree: Callable[..., Any]
+) -> None:
+    """A real log cut short where a killed writer may have left it (inside and between chunks):
+    the compiled reader (issue 11) reads what the Python reader reads, the same error or the
+    same tables bit for bit."""
+    blob = real_log.read_bytes()
+    cut = tmp_path / "cut.mcap.partial"
+    starts = [offset for offset, _ in chunk_offsets(real_log)]
+    for end in (*starts[1:3], starts[2] + 1000, len(blob) // 2, len(blob) - 30):
+        cut.write_bytes(blob[:end])
+        assert "incomplete" in readers_agree(cut)
+        run = readers_agree(cut, allow_partial=True)
+        assert not isinstance(run, str) and not run.complete and len(run.state["a1"]) > 0
