@@ -17,6 +17,18 @@ setup(
             optional=True,
         ),
         Extension(
+            "coordland.controllers.allocation._wls",
+            sources=["controllers/allocation/_wls.c"],
+            extra_compile_args=["-O3", "-ffp-contract=off"],
+            optional=True,
+        ),
+        Extension(
+            "coordland.controllers.smc._smc",
+            sources=["controllers/smc/_smc.c"],
+            extra_compile_args=["-O3", "-ffp-contract=off"],
+            optional=True,
+        ),
+        Extension(
             "coordland.controllers.rmnc._rough",
             sources=["controllers/rmnc/_rough.c"],
             extra_compile_args=["-O3", "-ffp-contract=off"],
