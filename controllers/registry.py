@@ -11,6 +11,7 @@ from coordland.controllers.baseline import BaselineController
 from coordland.controllers.error_map import Augmentation
 from coordland.errors import InputError
 from coordland.paramfiles import check_rmnc_layout, check_smc_values
+from coordland.paths import REPO_ROOT
 
 
 @dataclass(frozen=True, slots=True)
@@ -102,7 +103,7 @@ def _rmnc(options: ControllerOptions) -> Callable[[], Controller]:
     check_rmnc_layout(net, str(path))
     teacher = BARE_SPEC_PATH if _bare(options) else options.params or DEFAULT_SPEC_PATH
     loop = _loop(FuzzySpec.load(teacher).augmentation, options)
-    return lambda: RmncController(net, loop, str(path))
+    return lambda: RmncController(net, loop, recorded_path(path))
 
 
 def _mimetic(options: ControllerOptions) -> Callable[[], Controller]:
@@ -137,3 +138,13 @@ def controller_factory(name: str, options: ControllerOptions) -> Callable[[], Co
     check_controller_file(name, "params", options.params)  # another controller's file?
     check_controller_file(name, "weights", options.weights)
     return CONTROLLERS[name](options)
+
+
+def recorded_path(path: Path) -> str:
+    """A file's name as the run metadata records it: relative to the repository for a shipped
+    file (``controllers/data/rmnc_default.json``), so the same flight from two checkouts gives
+    the same log; any other file as it was given."""
+    try:
+        return path.resolve().relative_to(REPO_ROOT).as_posix()
+    except ValueError:
+        return str(path)

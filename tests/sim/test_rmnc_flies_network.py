@@ -58,5 +58,7 @@ def test_rmnc_flies_the_network_and_differs_from_the_teacher(
     assert np.all(diff < 0.5), diff
     identity = json.loads(read_run(path).metadata["controller_identity"])
     assert identity["weights_sha256"] == net.weights_sha256()
-    assert identity["weights_file"] == str(DEFAULT_WEIGHTS)
+    # relative to the repository: the same flight from another checkout gives the same log
+    assert identity["weights_file"] == "controllers/data/rmnc_default.json"
+    assert DEFAULT_WEIGHTS.samefile(REPO_ROOT / identity["weights_file"])
     assert identity["augmentation"] == list(load_default_spec().augmentation.enabled)  # type: ignore[union-attr]
