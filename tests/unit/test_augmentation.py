@@ -24,6 +24,7 @@ from coordland.controllers.fuzzy.spec import FuzzySpec, Scaling
 from coordland.controllers.registry import ControllerOptions, controller_factory
 from coordland.errors import InputError
 from coordland.model import VehicleModel
+from coordland.paths import REPO_ROOT
 
 pytestmark = pytest.mark.unit
 
@@ -182,4 +183,5 @@ def test_augmentation_none_alone_flies_the_bare_files() -> None:
     )()
     assert named.identity()["fuzzy_spec_sha256"] == sha(DEFAULT_SPEC_PATH)  # type: ignore[attr-defined]
     net = controller_factory("rmnc", ControllerOptions(augmentation=()))()
-    assert str(BARE_WEIGHTS_PATH) in json.dumps(net.identity())  # type: ignore[attr-defined]
+    assert net.identity()["weights_file"] == "controllers/data/rmnc_bare.json"  # type: ignore[attr-defined]
+    assert BARE_WEIGHTS_PATH.samefile(REPO_ROOT / net.identity()["weights_file"])  # type: ignore[attr-defined]
