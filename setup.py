@@ -11,12 +11,6 @@ from setuptools import Extension, setup
 setup(
     ext_modules=[
         Extension(
-            "coordland.log._walk",
-            sources=["coordland/log/_walk.c"],
-            extra_compile_args=["-O3"],
-            optional=True,
-        ),
-        Extension(
             "coordland._loop",
             sources=["coordland/_loop.c"],
             extra_compile_args=["-O3", "-ffp-contract=off"],
@@ -43,6 +37,13 @@ setup(
         Extension(
             "coordland.controllers.rmnc._rough",
             sources=["controllers/rmnc/_rough.c"],
+            extra_compile_args=["-O3", "-ffp-contract=off"],
+            optional=True,
+        ),
+        Extension(
+            "coordland.log._logread",
+            sources=["coordland/log/_logread.c"],
+            depends=["coordland/log/_pow5.h"],
             extra_compile_args=["-O3", "-ffp-contract=off"],
             optional=True,
         ),

@@ -206,7 +206,10 @@ def loop_step(vehicle: V.Vehicle, env: dict[str, float], dt_s: float) -> Any:
     functions build."""
     mod = _loop_module
     if mod is None:
-        compiled.warn_fallback("loop step", _loop_problem, "a few us per vehicle-step")
+        compiled.warn_fallback(
+            "loop step", _loop_problem, "a few us per vehicle-step",
+            "the Python functions fly instead (the same bits",
+        )  # fmt: skip
         return None
     raw, scaled, flag = mod.K_RAW, mod.K_RAW_SCALED, mod.K_RAW_BOOL
     ref = mod.K_REF_FIELD

@@ -481,7 +481,10 @@ def compiled_step(
     :func:`pitch_effectiveness`'s checks (the runner calls it once per flight).
     """
     if _kernel_module is None:
-        compiled.warn_fallback("allocation step", _kernel_problem, "about 8 us per call")
+        compiled.warn_fallback(
+            "allocation step", _kernel_problem, "about 8 us per call",
+            "the Python path flies instead (the same bits",
+        )  # fmt: skip
         return None
     a = allocator
     return _kernel_module.Alloc(
