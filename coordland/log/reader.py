@@ -46,7 +46,7 @@ EVENT_COLUMNS = ("t_s", "vehicle", "level", "text")
 _BARE_MINUS_ZERO = re.compile(rb"-0[,}\]]")  # one regex pass: 5x faster than three `in`
 PARTIAL_HINT = "allow_partial=True (on the command line: --allow-partial) reads what is complete"
 #: The function layout of coordland/log/_logread.c this module speaks (its KERNEL_VERSION).
-KERNEL_VERSION = 1
+KERNEL_VERSION = 2
 _kernel_module, _kernel_problem = compiled.load("coordland.log._logread", KERNEL_VERSION)
 
 
@@ -86,6 +86,15 @@ class _Scan:
 
     def topics(self) -> dict[str, Channel]:
         return {c.topic: c for c in self.channels.values()}
+
+
+def _crc32(data: bytes | memoryview) -> int:
+    """zlib.crc32, folded with carry-less multiplication by the kernel where the CPU can
+    (``_logread.c``: about 3x faster on a 1 MiB chunk here; the same value, tested)."""
+    kernel = _kernel_module
+    if kernel is not None and kernel.CRC32_FOLDED:
+        return int(kernel.crc32(data))
+    return zlib.crc32(data)
 
 
 def _open_bytes(path: Path) -> bytes:
@@ -158,6 +167,7 @@ def _scan(blob: bytes, wanted: Iterable[str] | RunTopics | None) -> _Scan:
         scan.damage.append("damaged opening magic at offset 0")
     in_summary = False
     summary_defs: list[tuple[int, memoryview]] = []
+    zstd = zstandard.ZstdDecompressor()  # one per scan (not thread-safe; a scan is one thread)
     while True:
         if offset + 9 > end:
             scan.truncated = True
@@ -182,7 +192,7 @@ def _scan(blob: bytes, wanted: Iterable[str] | RunTopics | None) -> _Scan:
                 if in_summary:
                     continue
                 chunk = _record(Chunk, view[body:offset])
-                data = _checked_chunk_bytes(chunk, start)
+                data = _checked_chunk_bytes(chunk, start, zstd)
                 _scan_chunk(scan, data, wanted_topics, wanted_ids)
             elif opcode == Opcode.MESSAGE:
                 if not in_summary:
@@ -199,7 +209,7 @@ def _scan(blob: bytes, wanted: Iterable[str] | RunTopics | None) -> _Scan:
             elif opcode == Opcode.DATA_END:
                 in_summary = True
                 (crc,) = struct.unpack_from("<I", blob, body) if length >= 4 else (0,)
-                if crc and not scan.damage and zlib.crc32(view[:start]) != crc:
+                if crc and not scan.damage and _crc32(view[:start]) != crc:
                     scan.damage.append("CRC mismatch in the data section")  # outside the chunks
             elif opcode == Opcode.FOOTER:
                 if _check_footer(scan, blob, start, body, offset, end):
@@ -257,7 +267,7 @@ def _check_footer(
         scan.damage.append(f"damaged footer at offset {start}")
         return False
     # MCAP spec: the summary section and the footer up to (without) its CRC field
-    if zlib.crc32(memoryview(blob)[first : start + _FOOTER.size - 4]) != crc:
+    if _crc32(memoryview(blob)[first : start + _FOOTER.size - 4]) != crc:
         scan.damage.append("CRC mismatch in the summary section")
         return False
     return True
@@ -316,20 +326,23 @@ def _next_good_chunk(blob: bytes, offset: int) -> int | None:
         return pos
 
 
-def _checked_chunk_bytes(chunk: Chunk, offset: int) -> bytes:
-    """The chunk's records, decompressed; :class:`_DamagedChunk` unless its CRC matches."""
+def _checked_chunk_bytes(
+    chunk: Chunk, offset: int, zstd: zstandard.ZstdDecompressor | None = None
+) -> bytes:
+    """The chunk's records, decompressed (by ``zstd`` if given: one per scan, not per chunk);
+    :class:`_DamagedChunk` unless its CRC matches."""
     try:
-        data = _chunk_bytes(chunk)
+        data = _chunk_bytes(chunk, zstd)
     except (ValueError, zstandard.ZstdError, RuntimeError) as exc:
         raise _DamagedChunk(f"the chunk at offset {offset} does not decompress ({exc})") from None
-    if chunk.uncompressed_crc and zlib.crc32(data) != chunk.uncompressed_crc:
+    if chunk.uncompressed_crc and _crc32(data) != chunk.uncompressed_crc:
         raise _DamagedChunk(f"CRC mismatch in the chunk at offset {offset}")
     return data
 
 
-def _chunk_bytes(chunk: Chunk) -> bytes:
+def _chunk_bytes(chunk: Chunk, zstd: zstandard.ZstdDecompressor | None = None) -> bytes:
     if chunk.compression == "zstd":
-        data = zstandard.ZstdDecompressor().decompress(
+        data = (zstd or zstandard.ZstdDecompressor()).decompress(
             chunk.data, max_output_size=chunk.uncompressed_size
         )
     elif chunk.compression == "lz4":

@@ -4,7 +4,8 @@ The story (issue 11, target 3): the metrics read of one tuning evaluation's log 
 its flight (target <= 10 %); most of it was the Python record walk over every message of every
 chunk and orjson building a dict per state row. The kernel walks the chunks' records and parses
 the state and command payloads straight into float64 columns, for exactly the shape the writer
-emits, and hands everything else back to the Python code. The tables must stay what the Python
+emits, and hands everything else back to the Python code; it also computes the CRCs (zlib's
+CRC-32, folded with carry-less multiplication). The tables must stay what the Python
 reader makes, bit for bit, on every kind of log: these tests compare the two (the
 ``readers_agree`` fixture, tests/conftest.py) on hand-made odd payloads, out-of-order, partial,
 cut-short and damaged logs, and check the number parser against CPython's ``float`` on random
@@ -14,9 +15,11 @@ tests/sim/test_log_kernel_real.py.
 
 from __future__ import annotations
 
+import platform
 import random
 import struct
 import warnings
+import zlib
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -54,6 +57,22 @@ def assert_floats_exact(texts: list[bytes]) -> None:
 
 def test_this_build_has_the_compiled_reader() -> None:
     assert reader._kernel_module is not None, reader._kernel_problem
+
+
+def test_crc32_is_zlibs() -> None:
+    kernel = reader._kernel_module
+    assert kernel is not None
+    if platform.machine() == "x86_64" and "pclmulqdq" in Path("/proc/cpuinfo").read_text():
+        assert kernel.CRC32_FOLDED == 1  # this machine folds: the fast path is the one tested
+    rng = random.Random(32)
+    blob = rng.randbytes(300_000)
+    for n in [*range(0, 200), *rng.sample(range(200, len(blob)), 100), len(blob)]:
+        start = rng.randrange(0, 17)
+        data = memoryview(blob)[start : start + n]
+        value = rng.randrange(2**32) if n % 2 else 0
+        assert kernel.crc32(data, value) == zlib.crc32(data, value), (start, n, value)
+    assert kernel.crc32(b"") == 0 and kernel.crc32(b"", 7) == 7
+    assert reader._crc32(blob) == zlib.crc32(blob)
 
 
 def test_the_shipped_powers_of_five_are_the_generators() -> None:
