@@ -476,6 +476,88 @@ static PyObject *step_fdms(PyObject *self, PyObject *const *args, Py_ssize_t nar
     Py_RETURN_NONE;
 }
 
+/* Throttle(throttle_trim_norm, thrust_trim_lbs, set_mode, set_throttle)(thrust_lbs or None):
+   Vehicle.command_thrust (coordland/vehicle.py) with the same operations: None writes 0 to
+   ap/throttle-mode (the autothrottle); a number writes 1 there and
+   min(1, throttle_trim * sqrt(max(F, 0) / max(T_trim, 1))) to the external throttle. */
+typedef struct {
+    PyObject_HEAD
+    double trim_norm, trim_lbs;
+    PyObject *set_mode, *set_throttle;
+} Throttle;
+
+static int set_double(PyObject *setter, double x)
+{
+    PyObject *v = PyFloat_FromDouble(x);
+    if (v == NULL) return -1;
+    PyObject *r = PyObject_CallOneArg(setter, v);
+    Py_DECREF(v);
+    if (r == NULL) return -1;
+    Py_DECREF(r);
+    return 0;
+}
+
+static PyObject *Throttle_call(Throttle *T, PyObject *args, PyObject *kwds)
+{
+    PyObject *thrust;
+    if (kwds != NULL && PyDict_GET_SIZE(kwds) > 0) {
+        PyErr_SetString(PyExc_TypeError, "Throttle() takes one positional argument");
+        return NULL;
+    }
+    if (!PyArg_ParseTuple(args, "O", &thrust)) return NULL;
+    if (thrust == Py_None) {
+        if (set_double(T->set_mode, 0.0) < 0) return NULL;
+        Py_RETURN_NONE;
+    }
+    const double f = PyFloat_AsDouble(thrust);
+    if (f == -1.0 && PyErr_Occurred()) return NULL;
+    const double pos = 0.0 > f ? 0.0 : f;                          /* max(thrust, 0.0) */
+    const double trim = 1.0 > T->trim_lbs ? 1.0 : T->trim_lbs;     /* max(trim, 1.0) */
+    const double x = T->trim_norm * sqrt(pos / trim);
+    const double throttle = x < 1.0 ? x : 1.0;                     /* min(1.0, x) */
+    if (set_double(T->set_mode, 1.0) < 0 || set_double(T->set_throttle, throttle) < 0)
+        return NULL;
+    Py_RETURN_NONE;
+}
+
+static int Throttle_init(Throttle *T, PyObject *args, PyObject *kwds)
+{
+    PyObject *set_mode, *set_throttle;
+    if (kwds != NULL && PyDict_GET_SIZE(kwds) > 0) {
+        PyErr_SetString(PyExc_TypeError, "Throttle() takes positional arguments only");
+        return -1;
+    }
+    if (!PyArg_ParseTuple(args, "ddOO", &T->trim_norm, &T->trim_lbs, &set_mode, &set_throttle))
+        return -1;
+    if (!PyCallable_Check(set_mode) || !PyCallable_Check(set_throttle)) {
+        PyErr_SetString(PyExc_TypeError, "Throttle: the setters must be callables");
+        return -1;
+    }
+    Py_XSETREF(T->set_mode, Py_NewRef(set_mode));
+    Py_XSETREF(T->set_throttle, Py_NewRef(set_throttle));
+    return 0;
+}
+
+static void Throttle_dealloc(Throttle *T)
+{
+    Py_XDECREF(T->set_mode);
+    Py_XDECREF(T->set_throttle);
+    Py_TYPE(T)->tp_free((PyObject *)T);
+}
+
+static PyTypeObject ThrottleType = {
+    PyVarObject_HEAD_INIT(NULL, 0)
+    .tp_name = "coordland._loop.Throttle",
+    .tp_doc = "Vehicle.command_thrust through the bound writers of its two nodes",
+    .tp_basicsize = sizeof(Throttle),
+    .tp_itemsize = 0,
+    .tp_flags = Py_TPFLAGS_DEFAULT,
+    .tp_new = PyType_GenericNew,
+    .tp_init = (initproc)Throttle_init,
+    .tp_dealloc = (destructor)Throttle_dealloc,
+    .tp_call = (ternaryfunc)Throttle_call,
+};
+
 static PyMethodDef module_methods[] = {
     {"step_fdms", (PyCFunction)(void (*)(void))step_fdms, METH_FASTCALL,
      "step_fdms(runs, wows, watch, alive, pos, end) -> None or (pos, kind) at an event"},
@@ -514,7 +596,7 @@ static struct PyModuleDef loop_module = {
 
 PyMODINIT_FUNC PyInit__loop(void)
 {
-    if (PyType_Ready(&StepType) < 0) return NULL;
+    if (PyType_Ready(&StepType) < 0 || PyType_Ready(&ThrottleType) < 0) return NULL;
     PyObject *mod = PyModule_Create(&loop_module);
     if (mod == NULL) return NULL;
     if (PyModule_AddIntConstant(mod, "KERNEL_VERSION", KERNEL_VERSION) < 0 ||
@@ -526,7 +608,8 @@ PyMODINIT_FUNC PyInit__loop(void)
         PyModule_AddIntConstant(mod, "K_T", K_T) < 0 ||
         PyModule_AddIntConstant(mod, "K_HREF", K_HREF) < 0 ||
         PyModule_AddIntConstant(mod, "K_REF_FIELD", K_REF_FIELD) < 0 ||
-        PyModule_AddObjectRef(mod, "Step", (PyObject *)&StepType) < 0) {
+        PyModule_AddObjectRef(mod, "Step", (PyObject *)&StepType) < 0 ||
+        PyModule_AddObjectRef(mod, "Throttle", (PyObject *)&ThrottleType) < 0) {
         Py_DECREF(mod);
         return NULL;
     }

@@ -110,6 +110,8 @@ class Flight:
     telemetry_topic: str = ""  # /V/controller (made once, not per step)
     #: the compiled per-vehicle work (coordland/_loop.c) where it is built, else None
     loop_step: Any = None
+    #: Vehicle.command_thrust, compiled where it is built (coordland/_loop.c Throttle)
+    command_thrust: Callable[[float | None], object] | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -348,6 +350,12 @@ def _run_scenario(
     env = scenario.envelope
     for f in flights:
         f.loop_step = loop_step(f.vehicle, env, ctrl_dt)
+        f.command_thrust = f.vehicle.command_thrust
+        if f.loop_step is not None:  # the same operations (tests/unit/test_loop_kernel.py)
+            f.command_thrust = _loop_module.Throttle(
+                f.vehicle.throttle_trim_norm, f.vehicle.thrust_trim_lbs,
+                *f.vehicle.throttle_setters(),
+            )  # fmt: skip
     duration = options.duration_s if options.duration_s is not None else scenario.duration_s
     n_steps = int(round(duration * scenario.fdm_rate_hz))
     substeps = scenario.substeps
@@ -651,7 +659,7 @@ def _apply(f: Flight, cmd: PitchCommand, raw: list[float], t_s: float, dt_s: flo
     own autoland), and keep the /V/command record of what was asked and what was given."""
     veh = f.vehicle
     if cmd.thrust_lbs is not None or f.thrust_commanded:  # u = [F, M]: the engines (Eq. 16)
-        veh.command_thrust(cmd.thrust_lbs)
+        (f.command_thrust or veh.command_thrust)(cmd.thrust_lbs)
         f.thrust_commanded = cmd.thrust_lbs is not None
     if cmd.elevator_deg is None or cmd.tvc_deg is None:
         veh.command_pitch(None, None)

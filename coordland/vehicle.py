@@ -196,6 +196,11 @@ class Vehicle:
             self._ext_tvc.set_double_value,
         )
 
+    def throttle_setters(self) -> tuple[Callable[[float], object], ...]:
+        """The bound writers :meth:`command_thrust` uses (``ap/throttle-mode``, the external
+        throttle): for the compiled loop's throttle."""
+        return self._throttle_mode.set_double_value, self._ext_throttle.set_double_value
+
     def command_thrust(self, thrust_lbs: float | None) -> None:
         """A total-thrust command of a controller that commands the engines, or None for the
         autothrottle. The throttle comes from JSBSim's turbine law at steady state, thrust

@@ -54,7 +54,7 @@ def test_the_compiled_sliding_mode_step_flies_the_python_log(
     assert _fly(scenario, "smc", tmp_path / "python.mcap") == compiled
 
 
-@pytest.mark.parametrize("controller", ["baseline", "fuzzy"])
+@pytest.mark.parametrize("controller", ["baseline", "fuzzy", "smc"])
 def test_the_compiled_loop_step_flies_the_python_log(
     scenario: Scenario, controller: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:

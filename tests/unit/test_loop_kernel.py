@@ -227,3 +227,26 @@ def test_step_fdms_is_the_python_stepping() -> None:
                 pos = p + 1
             results.append((calls, events))
         assert results[0] == results[1]
+
+
+@pytest.mark.parametrize("trim_lbs", [1500.0, 0.25])
+def test_the_compiled_throttle_is_command_thrust(trim_lbs: float) -> None:
+    rng = np.random.default_rng(9)
+    written: list[tuple[str, object]] = []
+    mode = lambda x: written.append(("mode", x))  # noqa: E731
+    throttle = lambda x: written.append(("throttle", x))  # noqa: E731
+    vehicle = SimpleNamespace(
+        throttle_trim_norm=0.62, thrust_trim_lbs=trim_lbs,
+        _throttle_mode=SimpleNamespace(set_double_value=mode),
+        _ext_throttle=SimpleNamespace(set_double_value=throttle),
+    )  # fmt: skip
+    compiled = runner._loop_module.Throttle(0.62, trim_lbs, mode, throttle)
+    for _ in range(500):
+        f = rng.choice([None, -10.0, 0.0, -0.0, math.nan, math.inf, 5000, rng.uniform(0, 9000)])
+        f = None if f is None else (int(f) if type(f) is int else float(f))
+        written.clear()
+        V.Vehicle.command_thrust(vehicle, f)  # type: ignore[arg-type]
+        want = [(k, struct.pack("<d", x)) for k, x in written]
+        written.clear()
+        compiled(f)
+        assert [(k, struct.pack("<d", x)) for k, x in written] == want, f
