@@ -9,10 +9,16 @@ that request through the allocator before it reaches the JSBSim actuators. Units
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, fields
 from typing import ClassVar, Protocol, runtime_checkable
 
+from coordland.controllers import compiled
 from coordland.model import VehicleModel
+
+#: The interface of coordland/_loop.c the runner and this module speak (its KERNEL_VERSION).
+LOOP_KERNEL_VERSION = 2
+_loop_module, _loop_problem = compiled.load("coordland._loop", LOOP_KERNEL_VERSION)
 
 
 @dataclass(slots=True)
@@ -77,6 +83,17 @@ class PitchCommand:
     tvc_deg: float | None
     dcm: float | None = None
     thrust_lbs: float | None = None
+
+
+#: ``new_command(elevator_deg, tvc_deg, dcm, thrust_lbs)``: a :class:`PitchCommand` with all
+#: four fields given, made through its slots where coordland/_loop.c is built (the same object
+#: as the dataclass's own __init__ makes, at about a fifth of its cost: controllers make one
+#: per vehicle per step), else the class itself. The runner warns once where it is not built.
+new_command: Callable[[float | None, float | None, float | None, float | None], PitchCommand] = (
+    PitchCommand
+    if _loop_module is None
+    else _loop_module.Maker(PitchCommand, ("elevator_deg", "tvc_deg", "dcm", "thrust_lbs"))
+)
 
 
 @runtime_checkable

@@ -35,7 +35,7 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass, replace
 from typing import ClassVar
 
-from coordland.controllers.base import Observation, PitchCommand
+from coordland.controllers.base import Observation, PitchCommand, new_command
 from coordland.errors import InputError
 from coordland.model import VehicleModel
 
@@ -130,6 +130,10 @@ class ErrorMapController(ABC):
         self.integral_deg = 0.0
         self.alpha_ref_deg: float | None = None
         self._tel = {}
+        k = self.augmentation  # which loops fly, decided once per run (Augmentation is frozen)
+        self._alpha_filter, self._damper, self._integral = (
+            k.on("alpha_filter"), k.on("damper"), k.on("integral")
+        )  # fmt: skip
 
     def step(self, obs: Observation) -> PitchCommand:
         if self.trim_elevator_deg is None:
@@ -139,7 +143,7 @@ class ErrorMapController(ABC):
             return PitchCommand(None, None)
         refs, k, dt = obs.refs, self.augmentation, obs.dt_s
         alpha_d = refs.alpha_d_deg
-        if k.on("alpha_filter"):  # reference filter: the α input damps fast α excursions only
+        if self._alpha_filter:  # reference filter: the α input damps fast α excursions only
             a = self.alpha_ref_deg if self.alpha_ref_deg is not None else refs.alpha_d_deg
             alpha_d = self.alpha_ref_deg = a + (obs.alpha_deg - a) * dt / (k.alpha_tau_s + dt)
         e = (
@@ -149,20 +153,24 @@ class ErrorMapController(ABC):
         )
         u = self._extra(obs, e, self._map(*e))
         damper = 0.0
-        if k.on("damper"):
+        if self._damper:
             lim = k.damper_limit_deg
             damper = max(-lim, min(lim, k.kq_deg_per_dps * obs.q_dps))
-        if k.on("integral"):
+        if self._integral:
             lim = k.integral_limit_deg
             self.integral_deg = max(-lim, min(lim, self.integral_deg + k.ki_deg_per_ft * e[2] * dt))
         tvc = u[0]
         elevator = self.trim_elevator_deg + u[1] + damper + self.integral_deg
-        self._tel = {
-            **self._tel, "on_ground": False, "e_alpha_deg": e[0], "e_gamma_deg": e[1], "e_hdot_fps": e[2],
-            "u_tvc_deg": u[0], "u_elevator_deg": u[1], "integral_deg": self.integral_deg,
-            "damper_deg": damper, "alpha_d_deg": alpha_d, "trim_elevator_deg": self.trim_elevator_deg,
-        }  # fmt: skip
-        return PitchCommand(elevator, tvc)
+        # in place: the keys keep their order, new ones come after, as {**tel, ...} would give
+        # (telemetry() hands out copies)
+        tel = self._tel
+        tel["on_ground"] = False
+        tel["e_alpha_deg"], tel["e_gamma_deg"], tel["e_hdot_fps"] = e
+        tel["u_tvc_deg"], tel["u_elevator_deg"] = u[0], u[1]
+        tel["integral_deg"] = self.integral_deg
+        tel["damper_deg"], tel["alpha_d_deg"] = damper, alpha_d
+        tel["trim_elevator_deg"] = self.trim_elevator_deg
+        return new_command(elevator, tvc, None, None)
 
     def telemetry(self) -> dict[str, float | bool] | None:
         return dict(self._tel) if self._tel else None

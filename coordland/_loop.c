@@ -30,7 +30,7 @@
 #include <math.h>
 #include <structmember.h>
 
-#define KERNEL_VERSION 1
+#define KERNEL_VERSION 2
 #define MAX_FIELDS 64
 
 /* kinds of a field's source */
@@ -558,6 +558,69 @@ static PyTypeObject ThrottleType = {
     .tp_call = (ternaryfunc)Throttle_call,
 };
 
+/* Maker(type, names)(*values): an instance of the slotted class ``type`` with the slots
+   ``names`` set to ``values`` (all of them, in order), made as object.__new__ and filled as a
+   dataclass's generated __init__ fills them (for a frozen one through object.__setattr__):
+   for dataclasses without __post_init__, such as PitchCommand, the same object; about a
+   fifth of the cost of the frozen __init__. */
+typedef struct {
+    PyObject_HEAD
+    PyObject *type;
+    Py_ssize_t n;
+    Py_ssize_t offsets[16];
+} Maker;
+
+static PyObject *Maker_call(Maker *M, PyObject *args, PyObject *kwds)
+{
+    if ((kwds != NULL && PyDict_GET_SIZE(kwds) > 0) || PyTuple_GET_SIZE(args) != M->n) {
+        PyErr_Format(PyExc_TypeError, "Maker: takes exactly %zd positional arguments", M->n);
+        return NULL;
+    }
+    PyObject *obj = new_instance(M->type);
+    if (obj == NULL) return NULL;
+    for (Py_ssize_t i = 0; i < M->n; i++)
+        set_slot(obj, M->offsets[i], Py_NewRef(PyTuple_GET_ITEM(args, i)));
+    return obj;
+}
+
+static int Maker_init(Maker *M, PyObject *args, PyObject *kwds)
+{
+    PyObject *type, *names;
+    if (kwds != NULL && PyDict_GET_SIZE(kwds) > 0) {
+        PyErr_SetString(PyExc_TypeError, "Maker() takes positional arguments only");
+        return -1;
+    }
+    if (!PyArg_ParseTuple(args, "O!O!", &PyType_Type, &type, &PyTuple_Type, &names)) return -1;
+    if (PyTuple_GET_SIZE(names) > 16) {
+        PyErr_SetString(PyExc_ValueError, "Maker: at most 16 fields");
+        return -1;
+    }
+    M->n = PyTuple_GET_SIZE(names);
+    for (Py_ssize_t i = 0; i < M->n; i++)
+        if (slot_offset(type, PyTuple_GET_ITEM(names, i), &M->offsets[i]) < 0) return -1;
+    Py_XSETREF(M->type, Py_NewRef(type));
+    return 0;
+}
+
+static void Maker_dealloc(Maker *M)
+{
+    Py_XDECREF(M->type);
+    Py_TYPE(M)->tp_free((PyObject *)M);
+}
+
+static PyTypeObject MakerType = {
+    PyVarObject_HEAD_INIT(NULL, 0)
+    .tp_name = "coordland._loop.Maker",
+    .tp_doc = "Instances of a slotted dataclass from all its fields, positionally",
+    .tp_basicsize = sizeof(Maker),
+    .tp_itemsize = 0,
+    .tp_flags = Py_TPFLAGS_DEFAULT,
+    .tp_new = PyType_GenericNew,
+    .tp_init = (initproc)Maker_init,
+    .tp_dealloc = (destructor)Maker_dealloc,
+    .tp_call = (ternaryfunc)Maker_call,
+};
+
 static PyMethodDef module_methods[] = {
     {"step_fdms", (PyCFunction)(void (*)(void))step_fdms, METH_FASTCALL,
      "step_fdms(runs, wows, watch, alive, pos, end) -> None or (pos, kind) at an event"},
@@ -596,7 +659,9 @@ static struct PyModuleDef loop_module = {
 
 PyMODINIT_FUNC PyInit__loop(void)
 {
-    if (PyType_Ready(&StepType) < 0 || PyType_Ready(&ThrottleType) < 0) return NULL;
+    if (PyType_Ready(&StepType) < 0 || PyType_Ready(&ThrottleType) < 0 ||
+        PyType_Ready(&MakerType) < 0)
+        return NULL;
     PyObject *mod = PyModule_Create(&loop_module);
     if (mod == NULL) return NULL;
     if (PyModule_AddIntConstant(mod, "KERNEL_VERSION", KERNEL_VERSION) < 0 ||
@@ -609,7 +674,8 @@ PyMODINIT_FUNC PyInit__loop(void)
         PyModule_AddIntConstant(mod, "K_HREF", K_HREF) < 0 ||
         PyModule_AddIntConstant(mod, "K_REF_FIELD", K_REF_FIELD) < 0 ||
         PyModule_AddObjectRef(mod, "Step", (PyObject *)&StepType) < 0 ||
-        PyModule_AddObjectRef(mod, "Throttle", (PyObject *)&ThrottleType) < 0) {
+        PyModule_AddObjectRef(mod, "Throttle", (PyObject *)&ThrottleType) < 0 ||
+        PyModule_AddObjectRef(mod, "Maker", (PyObject *)&MakerType) < 0) {
         Py_DECREF(mod);
         return NULL;
     }

@@ -49,7 +49,7 @@ from coordland.controllers.allocation.effectiveness import (
     tvc_pitch_moment_lbsft,
     tvc_pitch_moment_unchecked,
 )
-from coordland.controllers.base import Observation, PitchCommand
+from coordland.controllers.base import Observation, PitchCommand, new_command
 from coordland.errors import InputError
 from coordland.model import VehicleModel
 
@@ -236,7 +236,7 @@ class SlidingModeController:
             )  # fmt: skip
             if out is not None:
                 self._tel = out[2]
-                return PitchCommand(0.0, 0.0, out[0], out[1])
+                return new_command(0.0, 0.0, out[0], out[1])
         if self._in_kernel:  # back to the Python step: the state comes with it
             for name, value in zip(_STATE, kernel.state(), strict=True):
                 setattr(self, name, value)

@@ -250,3 +250,18 @@ def test_the_compiled_throttle_is_command_thrust(trim_lbs: float) -> None:
         written.clear()
         compiled(f)
         assert [(k, struct.pack("<d", x)) for k, x in written] == want, f
+
+
+def test_new_command_is_a_pitch_command() -> None:
+    from coordland.controllers.base import PitchCommand, new_command
+
+    assert new_command is not PitchCommand  # the compiled maker flies in this build
+    for args in [(1.5, -2.0, None, None), (0.0, 0.0, 0.01, 1500.0), (None, None, None, None)]:
+        got, want = new_command(*args), PitchCommand(*args)
+        assert type(got) is PitchCommand
+        assert got == want and hash(got) == hash(want) and repr(got) == repr(want)
+        assert dataclasses.astuple(got) == args
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            got.dcm = 1.0  # type: ignore[misc]
+    with pytest.raises(TypeError):
+        new_command(1.0, 2.0)  # type: ignore[call-arg]
