@@ -38,6 +38,10 @@
 
 #include "_pow5.h"
 
+#ifndef __SIZEOF_INT128__
+#error "_logread needs a 128-bit integer type (gcc or clang on a 64-bit target); the reader's Python path runs without it"
+#endif
+
 #define KERNEL_VERSION 2
 #define OP_MESSAGE 0x05
 #define RECORD_HEAD 9     /* opcode u8, length u64 */
