@@ -182,6 +182,11 @@ class Vehicle:
             self._ext_elev.set_double_value(elevator_deg)
             self._ext_tvc.set_double_value(tvc_deg)
 
+    def readers(self) -> tuple[tuple[Callable[[], float], ...], ...]:
+        """The bound readers :meth:`raw_state` and :meth:`structure_contact` call, in their
+        order (state, engines' thrust, structural contacts): for the compiled loop step."""
+        return self._state_getters, self._thrust_getters, self._structure_getters
+
     def pitch_setters(self) -> tuple[Callable[[float], object], ...]:
         """The bound writers :meth:`command_pitch` uses for external commands, in its order
         (``ap/pitch-mode``, elevator, nozzle): for the compiled allocation step."""
@@ -190,6 +195,11 @@ class Vehicle:
             self._ext_elev.set_double_value,
             self._ext_tvc.set_double_value,
         )
+
+    def throttle_setters(self) -> tuple[Callable[[float], object], ...]:
+        """The bound writers :meth:`command_thrust` uses (``ap/throttle-mode``, the external
+        throttle): for the compiled loop's throttle."""
+        return self._throttle_mode.set_double_value, self._ext_throttle.set_double_value
 
     def command_thrust(self, thrust_lbs: float | None) -> None:
         """A total-thrust command of a controller that commands the engines, or None for the

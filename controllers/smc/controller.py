@@ -201,7 +201,10 @@ class SlidingModeController:
         """The compiled step (controllers/smc/_smc.c) for this run's parameters and model, or
         None where it is not built (one warning per process; the Python step flies)."""
         if _kernel_module is None:
-            compiled.warn_fallback("sliding-mode step", _kernel_problem, "about 6 us per call")
+            compiled.warn_fallback(
+                "sliding-mode step", _kernel_problem, "about 3 us per call",
+                "the Python step flies instead (the same bits",
+            )  # fmt: skip
             return None
         p, m = self.p, self.m
         return _kernel_module.Smc(
