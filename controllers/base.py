@@ -16,9 +16,7 @@ from typing import ClassVar, Protocol, runtime_checkable
 from coordland.controllers import compiled
 from coordland.model import VehicleModel
 
-#: The interface of coordland/_loop.c the runner and this module speak (its KERNEL_VERSION).
-LOOP_KERNEL_VERSION = 2
-_loop_module, _loop_problem = compiled.load("coordland._loop", LOOP_KERNEL_VERSION)
+_loop_module, _loop_problem = compiled.load("coordland._loop", compiled.LOOP_KERNEL_VERSION)
 
 
 @dataclass(slots=True)

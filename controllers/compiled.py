@@ -16,6 +16,10 @@ from typing import Any
 
 _warned: set[str] = set()
 
+#: The interface of coordland/_loop.c (its KERNEL_VERSION) that the runner, the controllers'
+#: command maker (controllers/base.py) and the log's row encoder (coordland/log/writer.py) speak.
+LOOP_KERNEL_VERSION = 2
+
 
 def load(module: str, version: int) -> tuple[Any, str]:
     """(the compiled module, "") or (None, why it cannot be used)."""

@@ -621,7 +621,80 @@ static PyTypeObject MakerType = {
     .tp_call = (ternaryfunc)Maker_call,
 };
 
+/* row_dict(names, kinds, values) -> dict: RowEncoder.encode's conversions and its dict
+   (coordland/log/writer.py), in its order: every float field through float() (PyNumber_Float:
+   an exact float as it is), then every bool field through bool(), then every str field
+   checked, then every int field through int(); then {name: value} in field order. kinds:
+   b"f", b"b", b"s", b"i" per field; len(values) == len(names), which the caller checked. */
+static PyObject *row_dict(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 3 || !PyTuple_Check(args[0]) || !PyBytes_Check(args[1]) ||
+        PyBytes_GET_SIZE(args[1]) != PyTuple_GET_SIZE(args[0])) {
+        PyErr_SetString(PyExc_TypeError, "row_dict(tuple names, bytes kinds, values)");
+        return NULL;
+    }
+    PyObject *names = args[0];
+    const char *kinds = PyBytes_AS_STRING(args[1]);
+    const Py_ssize_t n = PyTuple_GET_SIZE(names);
+    PyObject *seq = PySequence_Fast(args[2], "row_dict: values must be a sequence");
+    if (seq == NULL) return NULL;
+    if (PySequence_Fast_GET_SIZE(seq) != n) {
+        Py_DECREF(seq);
+        PyErr_SetString(PyExc_ValueError, "row_dict: one value per field");
+        return NULL;
+    }
+    PyObject **items = PySequence_Fast_ITEMS(seq);
+    PyObject *parts[MAX_FIELDS];
+    if (n > MAX_FIELDS) {
+        Py_DECREF(seq);
+        PyErr_SetString(PyExc_ValueError, "row_dict: at most 64 fields");
+        return NULL;
+    }
+    for (Py_ssize_t i = 0; i < n; i++) parts[i] = Py_NewRef(items[i]);
+    Py_DECREF(seq);
+    PyObject *out = NULL;
+    for (Py_ssize_t i = 0; i < n; i++) { /* float fields */
+        if (kinds[i] != 'f' || PyFloat_CheckExact(parts[i])) continue;
+        PyObject *f = PyNumber_Float(parts[i]);
+        if (f == NULL) goto done;
+        Py_SETREF(parts[i], f);
+    }
+    for (Py_ssize_t i = 0; i < n; i++) { /* bool fields */
+        if (kinds[i] != 'b' || PyBool_Check(parts[i])) continue;
+        const int t = PyObject_IsTrue(parts[i]);
+        if (t < 0) goto done;
+        Py_SETREF(parts[i], Py_NewRef(t ? Py_True : Py_False));
+    }
+    for (Py_ssize_t i = 0; i < n; i++) { /* str fields */
+        if (kinds[i] == 's' && !PyUnicode_Check(parts[i])) {
+            PyErr_Format(PyExc_TypeError, "field %R expects a str, got %s",
+                         PyTuple_GET_ITEM(names, i), Py_TYPE(parts[i])->tp_name);
+            goto done;
+        }
+    }
+    for (Py_ssize_t i = 0; i < n; i++) { /* int fields */
+        if (kinds[i] != 'i' || PyLong_CheckExact(parts[i])) continue;
+        PyObject *v = PyNumber_Long(parts[i]);
+        if (v == NULL) goto done;
+        Py_SETREF(parts[i], v);
+    }
+    out = PyDict_New();
+    if (out == NULL) goto done;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        if (PyDict_SetItem(out, PyTuple_GET_ITEM(names, i), parts[i]) < 0) {
+            Py_CLEAR(out);
+            goto done;
+        }
+    }
+done:
+    for (Py_ssize_t i = 0; i < n; i++) Py_DECREF(parts[i]);
+    return out;
+}
+
 static PyMethodDef module_methods[] = {
+    {"row_dict", (PyCFunction)(void (*)(void))row_dict, METH_FASTCALL,
+     "row_dict(names, kinds, values) -> RowEncoder.encode's dict of the values"},
     {"step_fdms", (PyCFunction)(void (*)(void))step_fdms, METH_FASTCALL,
      "step_fdms(runs, wows, watch, alive, pos, end) -> None or (pos, kind) at an event"},
     {NULL, NULL, 0, NULL},

@@ -27,6 +27,7 @@ import orjson
 from mcap.writer import LIBRARY_IDENTIFIER, CompressionType, Writer
 
 from coordland import __version__
+from coordland.controllers import compiled
 from coordland.errors import InputError
 from coordland.log import lock, schemas
 from coordland.log.fields import COMMAND_FIELDS, STATE_FIELDS, TOUCHDOWN_FIELDS
@@ -102,6 +103,9 @@ def _finite_or_none(obj: Any) -> Any:
     return obj
 
 
+_loop_module, _loop_problem = compiled.load("coordland._loop", compiled.LOOP_KERNEL_VERSION)
+
+
 class RowEncoder:
     """JSON encoding of a flat message from values in a fixed field order.
 
@@ -122,6 +126,12 @@ class RowEncoder:
         self._bool_index = tuple(i for i, kind in enumerate(kinds) if kind is bool)
         self._str_index = tuple(i for i, kind in enumerate(kinds) if kind is str)
         self._int_index = tuple(i for i, kind in enumerate(kinds) if kind is int)
+        self._kinds = bytes(
+            ord({float: "f", bool: "b", str: "s", int: "i"}[kind]) for kind in kinds
+        )
+        #: coordland/_loop.c's row_dict: the conversions and the dict below, in C (the same
+        #: dict, tests/unit/test_log_writer.py), where it is built
+        self._row_dict = None if _loop_module is None else _loop_module.row_dict
 
     def encode(self, values: Sequence[Any]) -> bytes:
         """The JSON bytes of one message; ``values`` in field order."""
@@ -129,6 +139,8 @@ class RowEncoder:
             raise ValueError(
                 f"expected {self._n} values ({', '.join(self.names)}), got {len(values)}"
             )
+        if self._row_dict is not None:
+            return orjson.dumps(self._row_dict(self.names, self._kinds, values))
         parts = list(values)
         for i in self._float_index:
             parts[i] = float(parts[i])  # numpy scalars, ints; refuses None and str
