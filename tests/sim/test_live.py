@@ -255,9 +255,13 @@ def test_mc_serves_the_chosen_run_and_its_log_is_unchanged(
         # 20 consecutive messages of run 1 exactly as logged (from wherever the client joined),
         # not run 0's (other draws)
         states = client["states"]
-        assert states[0] in run1 and states[0] not in run0  # type: ignore[index]
+        assert states[0] in run1  # type: ignore[index]
         start = run1.index(states[0])  # type: ignore[index]
         assert states == run1[start : start + 20]
+        # not run 0's: the window as a whole (a client that joins at t = 0 sees a first state
+        # the two runs share, since only the wind differs; checking that one message alone
+        # failed now and then on a loaded machine)
+        assert all(states != run0[j : j + 20] for j in range(len(run0)))
     unwatched = tmp_path / "unwatched"
     assert main(["mc", "--campaign", str(campaign), "--out", str(unwatched), "--quiet"]) == 0
     for run in ("mc_0000.mcap", "mc_0001.mcap"):
