@@ -1,51 +1,32 @@
 """The compiled kernels (issue 11); everything else about the package is in pyproject.toml.
 
 ``optional=True``: where no C compiler is available the install goes on without a kernel and
-the numpy reference path flies, with a one-time warning (controllers/fuzzy/engine.py).
+each kernel's Python or numpy reference path runs, with one warning (controllers/compiled.py).
 ``-ffp-contract=off``: no fused multiply-add, so a product followed by a sum rounds as in numpy
 on every machine (gcc contracts by default where the target has FMA, e.g. aarch64).
 """
 
 from setuptools import Extension, setup
 
+
+def kernel(name: str, source: str, depends: tuple[str, ...] = ()) -> Extension:
+    """One optional kernel, compiled as every other one."""
+    return Extension(
+        name,
+        sources=[source],
+        depends=list(depends),
+        extra_compile_args=["-O3", "-ffp-contract=off"],
+        optional=True,
+    )
+
+
 setup(
     ext_modules=[
-        Extension(
-            "coordland._loop",
-            sources=["coordland/_loop.c"],
-            extra_compile_args=["-O3", "-ffp-contract=off"],
-            optional=True,
-        ),
-        Extension(
-            "coordland.controllers.fuzzy._mamdani",
-            sources=["controllers/fuzzy/_mamdani.c"],
-            extra_compile_args=["-O3", "-ffp-contract=off"],
-            optional=True,
-        ),
-        Extension(
-            "coordland.controllers.allocation._wls",
-            sources=["controllers/allocation/_wls.c"],
-            extra_compile_args=["-O3", "-ffp-contract=off"],
-            optional=True,
-        ),
-        Extension(
-            "coordland.controllers.smc._smc",
-            sources=["controllers/smc/_smc.c"],
-            extra_compile_args=["-O3", "-ffp-contract=off"],
-            optional=True,
-        ),
-        Extension(
-            "coordland.controllers.rmnc._rough",
-            sources=["controllers/rmnc/_rough.c"],
-            extra_compile_args=["-O3", "-ffp-contract=off"],
-            optional=True,
-        ),
-        Extension(
-            "coordland.log._logread",
-            sources=["coordland/log/_logread.c"],
-            depends=["coordland/log/_pow5.h"],
-            extra_compile_args=["-O3", "-ffp-contract=off"],
-            optional=True,
-        ),
+        kernel("coordland._loop", "coordland/_loop.c"),
+        kernel("coordland.controllers.fuzzy._mamdani", "controllers/fuzzy/_mamdani.c"),
+        kernel("coordland.controllers.allocation._wls", "controllers/allocation/_wls.c"),
+        kernel("coordland.controllers.smc._smc", "controllers/smc/_smc.c"),
+        kernel("coordland.controllers.rmnc._rough", "controllers/rmnc/_rough.c"),
+        kernel("coordland.log._logread", "coordland/log/_logread.c", ("coordland/log/_pow5.h",)),
     ]
 )

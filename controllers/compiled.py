@@ -1,11 +1,14 @@
-"""Loading the compiled kernels (issue 11), with the numpy path as the fallback.
+"""Loading the compiled kernels (issue 11), with the Python or numpy path as the fallback.
 
 ``setup.py`` builds them (``make setup``): ``controllers/fuzzy/_mamdani.c`` (the Mamdani
-inference) and ``controllers/rmnc/_rough.c`` (the rough network's one-sample forward pass). Each
-has a numpy reference implementation beside it that tests compare it with. Where a kernel is
-not built (no compiler; the extensions are optional) or is a stale build of another version,
-:func:`load` says why and the numpy path flies; :func:`warn_fallback` warns once per kernel
-per process.
+inference), ``controllers/rmnc/_rough.c`` (the rough network's forward pass and the mimetic
+learner's normal equations), ``controllers/smc/_smc.c`` (the sliding-mode step),
+``controllers/allocation/_wls.c`` (the runner's allocation step), ``coordland/_loop.c`` (the
+runner's per-vehicle work and the log's row conversions) and ``coordland/log/_logread.c`` (the
+run-log reader's record walk and tables). Each has a reference implementation beside it that
+tests compare it with. Where a kernel is not built (no compiler; the extensions are optional)
+or is a stale build of another version, :func:`load` says why and the reference path runs;
+:func:`warn_fallback` warns once per kernel per process.
 """
 
 from __future__ import annotations

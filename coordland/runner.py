@@ -411,6 +411,7 @@ def _run_scenario(
             )
         t_s = 0.0
         step_fdms = _step_fdms_python if _loop_module is None else _loop_module.step_fdms
+        fdms: _Stepping | None = None
         k = 0
         while k <= n_steps:  # one controller step, then its FDM steps (k .. k + substeps - 1)
             t_s = k * fdm_dt
@@ -425,7 +426,10 @@ def _run_scenario(
             )  # fmt: skip
             # the FDM-rate work: one step and, until touchdown, one weight-on-wheels read
             stepping = [f for f in active if f.status == STATUS_FLYING]
-            fdms = _Stepping(stepping, step_fdms)
+            # a flight that stops flying never flies again, so the set changed iff its size did;
+            # within it, touchdowns and ends are kept by _Stepping.run itself
+            if fdms is None or len(fdms.flights) != len(stepping):
+                fdms = _Stepping(stepping, step_fdms)
             n_sub = min(substeps, n_steps + 1 - k)
             fdms.run(0, 1, k, fdm_dt, env, log)  # this k's step, then its pose (as logged so far)
             if k % tf_every == 0:

@@ -27,6 +27,13 @@ pytestmark = pytest.mark.sim
 
 
 @pytest.fixture(scope="module")
+def kernel() -> Any:
+    if reader._kernel_module is None:  # test_log_kernel.py fails for a build without it
+        pytest.skip(f"no compiled reader in this build: {reader._kernel_problem}")
+    return reader._kernel_module
+
+
+@pytest.fixture(scope="module")
 def chunks_and_scan(tmp_path_factory: pytest.TempPathFactory) -> tuple[list[bytes], Any]:
     out = tmp_path_factory.mktemp("walk")
     assert main(["run", "--out", str(out), "--name", "w", "--duration", "12", "--no-progress"]) == 0
@@ -77,11 +84,8 @@ def walk(data: bytes, full: Any, kernel: Any, seed: int) -> tuple[Any, ...]:
 
 
 def test_compiled_walk_agrees_with_python_walk_on_damaged_chunks(
-    chunks_and_scan: tuple[list[bytes], Any],
+    chunks_and_scan: tuple[list[bytes], Any], kernel: Any
 ) -> None:
-    kernel = reader._kernel_module
-    if kernel is None:
-        pytest.skip(f"no compiled reader in this build: {reader._kernel_problem}")
     chunks, full = chunks_and_scan
     rng = random.Random(20261216)
     for n, data in enumerate(damaged(chunks, rng)):
@@ -90,14 +94,14 @@ def test_compiled_walk_agrees_with_python_walk_on_damaged_chunks(
         assert compiled == python, f"case {n}: {compiled[0]} against {python[0]}"
 
 
-def test_damage_reaches_the_compiled_walk(chunks_and_scan: tuple[list[bytes], Any]) -> None:
+def test_damage_reaches_the_compiled_walk(
+    chunks_and_scan: tuple[list[bytes], Any], kernel: Any
+) -> None:
     # the cases above are not all refused before any message: most walks take messages
-    if reader._kernel_module is None:
-        pytest.skip(f"no compiled reader in this build: {reader._kernel_problem}")
     chunks, full = chunks_and_scan
     rng = random.Random(20261216)
     took = sum(
-        any(walk(data, full, reader._kernel_module, rng.randrange(2**32))[1].values())
+        any(walk(data, full, kernel, rng.randrange(2**32))[1].values())
         for data in damaged(chunks, rng)
     )
     assert took > 100
