@@ -20,8 +20,9 @@ from typing import Any
 _warned: set[str] = set()
 
 #: The interface of coordland/_loop.c (its KERNEL_VERSION) that the runner, the controllers'
-#: command maker (controllers/base.py) and the log's row encoder (coordland/log/writer.py) speak.
-LOOP_KERNEL_VERSION = 2
+#: command maker (controllers/base.py), the log's row encoder (coordland/log/writer.py) and its
+#: message appender (coordland/log/mcap_append.py) speak.
+LOOP_KERNEL_VERSION = 3
 
 
 def load(module: str, version: int) -> tuple[Any, str]:

@@ -23,14 +23,19 @@
    .state_row(raw, refs, h_ref, t_s) -> the /V/state tuple: runner.state_values.
 
    step_fdms(...): the FDM-rate stepping of the lockstep loop (runner._step_fdms_python is the
-   same in Python), see below. */
+   same in Python), see below.
+
+   Appender(...): the run log's message appends with the chunk builder's bookkeeping done per
+   batch (coordland/log/mcap_append.py MessageAppender is the reference), see below. */
 
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #include <math.h>
+#include <stdint.h>
+#include <string.h>
 #include <structmember.h>
 
-#define KERNEL_VERSION 2
+#define KERNEL_VERSION 3
 #define MAX_FIELDS 64
 
 /* kinds of a field's source */
@@ -692,6 +697,458 @@ done:
     return out;
 }
 
+/* Appender(builder, stats, chunk_size, maybe_finalize, index_type, dumps): the run log's
+   message appends (coordland/log/mcap_append.py MessageAppender.append is the reference, and
+   the fallback), with the bookkeeping on mcap's objects done per batch instead of per message.
+   Each append writes the Message record (opcode, length, channel id, sequence 0, log time,
+   publish time = log time, the data) into a pending buffer of its own and keeps (channel, log
+   time, offset); sync() moves the pending records, in order, into the chunk builder's buffer
+   and does what MessageAppender.append would have done per message, in the same order: the
+   file statistics (message start and end times, per-channel counts in their order of first
+   appearance, message count), the chunk builder's times and message count, and each channel's
+   message index (made on first use, in that order), each offset its record's position in the
+   builder's buffer. Whoever reads or writes the chunk builder calls sync() first:
+   ChunkWriter's chunk finalisation (so flush and finish), RunLogWriter._register (a channel or
+   schema record enters the chunk). As MessageAppender, an append that takes the builder's
+   buffer past chunk_size finishes the chunk (sync, then maybe_finalize, Writer's own check).
+   append_row(channel, log_time, encoder, values): RowEncoder.encode (row_dict above, then
+   dumps) followed by append. */
+
+typedef struct {
+    uint16_t channel;
+    long long log_time;
+    Py_ssize_t offset; /* in the pending buffer */
+} Pending;
+
+typedef struct {
+    PyObject_HEAD
+    PyObject *builder, *stats, *finalize, *index_type, *dumps;
+    Py_ssize_t chunk_size;
+    char *buf;
+    Py_ssize_t len, cap;
+    Pending *items;
+    Py_ssize_t n, n_cap;
+    Py_ssize_t base; /* the builder buffer's size when the pending records started; -1 unknown */
+    long long max_log_time;
+} Appender;
+
+static PyObject *s_record_writer, *s_buffer, *s_tell, *s_write, *s_message_count,
+    *s_message_start_time, *s_message_end_time, *s_channel_message_counts, *s_num_messages,
+    *s_message_indices, *s_records, *s_channel_id, *s_names, *s_kinds;
+
+static int intern_names(void)
+{
+    struct { PyObject **slot; const char *text; } names[] = {
+        {&s_record_writer, "record_writer"}, {&s_buffer, "_buffer"}, {&s_tell, "tell"},
+        {&s_write, "write"}, {&s_message_count, "message_count"},
+        {&s_message_start_time, "message_start_time"},
+        {&s_message_end_time, "message_end_time"},
+        {&s_channel_message_counts, "channel_message_counts"},
+        {&s_num_messages, "num_messages"}, {&s_message_indices, "message_indices"},
+        {&s_records, "records"}, {&s_channel_id, "channel_id"}, {&s_names, "names"},
+        {&s_kinds, "_kinds"},
+    };
+    for (size_t i = 0; i < sizeof names / sizeof names[0]; i++) {
+        *names[i].slot = PyUnicode_InternFromString(names[i].text);
+        if (*names[i].slot == NULL) return -1;
+    }
+    return 0;
+}
+
+static int Appender_init(Appender *A, PyObject *args, PyObject *kwds)
+{
+    PyObject *builder, *stats, *finalize, *index_type, *dumps;
+    Py_ssize_t chunk_size;
+    if (kwds != NULL && PyDict_GET_SIZE(kwds)) {
+        PyErr_SetString(PyExc_TypeError, "Appender takes positional arguments only");
+        return -1;
+    }
+    if (!PyArg_ParseTuple(args, "OOnOOO", &builder, &stats, &chunk_size, &finalize, &index_type,
+                          &dumps))
+        return -1;
+    if (A->n) {
+        PyErr_SetString(PyExc_ValueError, "Appender: records are pending");
+        return -1;
+    }
+    Py_XSETREF(A->builder, Py_NewRef(builder));
+    Py_XSETREF(A->stats, Py_NewRef(stats));
+    Py_XSETREF(A->finalize, Py_NewRef(finalize));
+    Py_XSETREF(A->index_type, Py_NewRef(index_type));
+    Py_XSETREF(A->dumps, Py_NewRef(dumps));
+    A->chunk_size = chunk_size;
+    A->base = -1;
+    A->max_log_time = -1;
+    return 0;
+}
+
+static void Appender_dealloc(Appender *A)
+{
+    Py_XDECREF(A->builder);
+    Py_XDECREF(A->stats);
+    Py_XDECREF(A->finalize);
+    Py_XDECREF(A->index_type);
+    Py_XDECREF(A->dumps);
+    PyMem_Free(A->buf);
+    PyMem_Free(A->items);
+    Py_TYPE(A)->tp_free((PyObject *)A);
+}
+
+/* the chunk builder's current record buffer (RecordBuilder.end replaces it with a new one) */
+static PyObject *builder_buffer(Appender *A)
+{
+    PyObject *rw = PyObject_GetAttr(A->builder, s_record_writer);
+    if (rw == NULL) return NULL;
+    PyObject *buffer = PyObject_GetAttr(rw, s_buffer);
+    Py_DECREF(rw);
+    return buffer;
+}
+
+static int get_ll(PyObject *obj, PyObject *name, long long *out)
+{
+    PyObject *v = PyObject_GetAttr(obj, name);
+    if (v == NULL) return -1;
+    *out = PyLong_AsLongLong(v);
+    Py_DECREF(v);
+    return (*out == -1 && PyErr_Occurred()) ? -1 : 0;
+}
+
+static int set_ll(PyObject *obj, PyObject *name, long long value)
+{
+    PyObject *v = PyLong_FromLongLong(value);
+    if (v == NULL) return -1;
+    const int rc = PyObject_SetAttr(obj, name, v);
+    Py_DECREF(v);
+    return rc;
+}
+
+#define MAX_SYNC_CHANNELS 256
+
+/* move the pending records into the chunk builder, as MessageAppender.append would have */
+static int appender_sync(Appender *A)
+{
+    A->base = -1;
+    if (A->n == 0) return 0;
+    int rc = -1;
+    PyObject *buffer = NULL, *view = NULL, *r = NULL, *counts = NULL, *indices = NULL;
+    PyObject *lists[MAX_SYNC_CHANNELS];
+    uint16_t seen[MAX_SYNC_CHANNELS];
+    long long per[MAX_SYNC_CHANNELS];
+    int n_seen = 0;
+    buffer = builder_buffer(A);
+    if (buffer == NULL) goto done;
+    r = PyObject_CallMethodNoArgs(buffer, s_tell);
+    if (r == NULL) goto done;
+    const Py_ssize_t t0 = PyLong_AsSsize_t(r);
+    Py_CLEAR(r);
+    if (t0 == -1 && PyErr_Occurred()) goto done;
+    view = PyMemoryView_FromMemory(A->buf, A->len, PyBUF_READ);
+    if (view == NULL) goto done;
+    r = PyObject_CallMethodOneArg(buffer, s_write, view);
+    if (r == NULL) goto done;
+    Py_CLEAR(r);
+    /* Writer.add_message's file statistics */
+    long long sc, ss, se, bn, bs, be;
+    if (get_ll(A->stats, s_message_count, &sc) < 0 ||
+        get_ll(A->stats, s_message_start_time, &ss) < 0 ||
+        get_ll(A->stats, s_message_end_time, &se) < 0 ||
+        get_ll(A->builder, s_num_messages, &bn) < 0 ||
+        get_ll(A->builder, s_message_start_time, &bs) < 0 ||
+        get_ll(A->builder, s_message_end_time, &be) < 0)
+        goto done;
+    counts = PyObject_GetAttr(A->stats, s_channel_message_counts);
+    indices = PyObject_GetAttr(A->builder, s_message_indices);
+    if (counts == NULL || indices == NULL) goto done;
+    if (!PyDict_Check(indices)) {
+        PyErr_SetString(PyExc_TypeError, "Appender: message_indices is not a dict");
+        goto done;
+    }
+    for (Py_ssize_t k = 0; k < A->n; k++) {
+        const Pending *p = &A->items[k];
+        const long long t = p->log_time;
+        if (sc == 0 || t < ss) ss = t;
+        if (t > se) se = t;
+        sc++;
+        if (bn == 0 || t < bs) bs = t;
+        if (t > be) be = t;
+        bn++;
+        int j = 0;
+        while (j < n_seen && seen[j] != p->channel) j++;
+        if (j == n_seen) { /* first message of this channel in this batch */
+            if (n_seen == MAX_SYNC_CHANNELS) {
+                PyErr_SetString(PyExc_ValueError, "Appender: too many channels in one batch");
+                goto done;
+            }
+            PyObject *key = PyLong_FromLong(p->channel);
+            if (key == NULL) goto done;
+            /* channel_message_counts[channel] (a defaultdict(int): a new key is made here, in
+               this order, as the first += would) */
+            PyObject *c = PyObject_GetItem(counts, key);
+            if (c == NULL) { Py_DECREF(key); goto done; }
+            Py_DECREF(c);
+            PyObject *index = PyDict_GetItemWithError(indices, key);
+            if (index == NULL) {
+                if (PyErr_Occurred()) { Py_DECREF(key); goto done; }
+                PyObject *records = PyList_New(0), *kw = NULL, *empty = NULL;
+                if (records != NULL) kw = Py_BuildValue("{sOsO}", "channel_id", key, "records", records);
+                if (kw != NULL) empty = PyTuple_New(0);
+                if (empty != NULL) index = PyObject_Call(A->index_type, empty, kw);
+                Py_XDECREF(records);
+                Py_XDECREF(kw);
+                Py_XDECREF(empty);
+                if (index == NULL || PyDict_SetItem(indices, key, index) < 0) {
+                    Py_XDECREF(index);
+                    Py_DECREF(key);
+                    goto done;
+                }
+                Py_DECREF(index); /* the dict holds it */
+            }
+            Py_DECREF(key);
+            PyObject *records = PyObject_GetAttr(index, s_records);
+            if (records == NULL) goto done;
+            if (!PyList_Check(records)) {
+                Py_DECREF(records);
+                PyErr_SetString(PyExc_TypeError, "Appender: MessageIndex.records is not a list");
+                goto done;
+            }
+            seen[j] = p->channel;
+            lists[j] = records; /* a new reference, released below */
+            per[j] = 0;
+            n_seen++;
+        }
+        per[j]++;
+        PyObject *pair = Py_BuildValue("(Ln)", t, t0 + p->offset);
+        if (pair == NULL) goto done;
+        const int bad = PyList_Append(lists[j], pair);
+        Py_DECREF(pair);
+        if (bad) goto done;
+    }
+    for (int j = 0; j < n_seen; j++) {
+        PyObject *key = PyLong_FromLong(seen[j]);
+        if (key == NULL) goto done;
+        PyObject *c = PyObject_GetItem(counts, key);
+        PyObject *add = c == NULL ? NULL : PyLong_FromLongLong(per[j]);
+        PyObject *sum = add == NULL ? NULL : PyNumber_Add(c, add);
+        const int bad = sum == NULL || PyObject_SetItem(counts, key, sum) < 0;
+        Py_XDECREF(c);
+        Py_XDECREF(add);
+        Py_XDECREF(sum);
+        Py_DECREF(key);
+        if (bad) goto done;
+    }
+    if (set_ll(A->stats, s_message_start_time, ss) < 0 ||
+        set_ll(A->stats, s_message_end_time, se) < 0 ||
+        set_ll(A->stats, s_message_count, sc) < 0 ||
+        set_ll(A->builder, s_message_start_time, bs) < 0 ||
+        set_ll(A->builder, s_message_end_time, be) < 0 ||
+        set_ll(A->builder, s_num_messages, bn) < 0)
+        goto done;
+    rc = 0;
+done:
+    for (int j = 0; j < n_seen; j++) Py_DECREF(lists[j]);
+    if (view != NULL) {
+        PyObject *rel = PyObject_CallMethod(view, "release", NULL);
+        Py_XDECREF(rel);
+        if (rel == NULL && rc == 0) rc = -1;
+        Py_DECREF(view);
+    }
+    Py_XDECREF(buffer);
+    Py_XDECREF(r);
+    Py_XDECREF(counts);
+    Py_XDECREF(indices);
+    A->n = 0; /* what was pending is in the builder, or the file is broken either way */
+    A->len = 0;
+    return rc;
+}
+
+static int appender_put(Appender *A, unsigned long channel, long long log_time,
+                        const char *data, Py_ssize_t size)
+{
+    if (log_time > A->max_log_time) A->max_log_time = log_time;
+    if (A->base < 0) {
+        PyObject *buffer = builder_buffer(A);
+        if (buffer == NULL) return -1;
+        PyObject *r = PyObject_CallMethodNoArgs(buffer, s_tell);
+        Py_DECREF(buffer);
+        if (r == NULL) return -1;
+        A->base = PyLong_AsSsize_t(r);
+        Py_DECREF(r);
+        if (A->base == -1 && PyErr_Occurred()) return -1;
+    }
+    const Py_ssize_t need = A->len + 31 + size;
+    if (need > A->cap) {
+        Py_ssize_t cap = A->cap ? A->cap : (Py_ssize_t)1 << 16;
+        while (cap < need) cap *= 2;
+        char *buf = PyMem_Realloc(A->buf, (size_t)cap);
+        if (buf == NULL) { PyErr_NoMemory(); return -1; }
+        A->buf = buf;
+        A->cap = cap;
+    }
+    if (A->n == A->n_cap) {
+        const Py_ssize_t cap = A->n_cap ? 2 * A->n_cap : 1024;
+        Pending *items = PyMem_Realloc(A->items, (size_t)cap * sizeof(Pending));
+        if (items == NULL) { PyErr_NoMemory(); return -1; }
+        A->items = items;
+        A->n_cap = cap;
+    }
+    A->items[A->n].channel = (uint16_t)channel;
+    A->items[A->n].log_time = log_time;
+    A->items[A->n].offset = A->len;
+    A->n++;
+    /* struct "<BQHIQQ": opcode 0x05, record length, channel id, sequence, log and publish time */
+    unsigned char *h = (unsigned char *)A->buf + A->len;
+    const uint64_t length = 2 + 4 + 8 + 8 + (uint64_t)size, t = (uint64_t)log_time;
+    h[0] = 0x05;
+    for (int i = 0; i < 8; i++) h[1 + i] = (unsigned char)(length >> (8 * i));
+    h[9] = (unsigned char)channel;
+    h[10] = (unsigned char)(channel >> 8);
+    h[11] = h[12] = h[13] = h[14] = 0;
+    for (int i = 0; i < 8; i++) h[15 + i] = h[23 + i] = (unsigned char)(t >> (8 * i));
+    memcpy(A->buf + A->len + 31, data, (size_t)size);
+    A->len = need;
+    if (A->base + A->len > A->chunk_size) { /* Writer.__maybe_finalize_chunk */
+        if (appender_sync(A) < 0) return -1;
+        PyObject *r = PyObject_CallNoArgs(A->finalize);
+        if (r == NULL) return -1;
+        Py_DECREF(r);
+    }
+    return 0;
+}
+
+static int parse_head(PyObject *const *args, unsigned long *channel, long long *log_time)
+{
+    *channel = PyLong_AsUnsignedLong(args[0]);
+    if (*channel == (unsigned long)-1 && PyErr_Occurred()) return -1;
+    if (*channel > 0xFFFF) {
+        PyErr_SetString(PyExc_OverflowError, "Appender: channel id must fit in 16 bits");
+        return -1;
+    }
+    *log_time = PyLong_AsLongLong(args[1]);
+    if (*log_time == -1 && PyErr_Occurred()) return -1;
+    if (*log_time < 0) {
+        PyErr_SetString(PyExc_OverflowError, "Appender: log time must be >= 0");
+        return -1;
+    }
+    return 0;
+}
+
+static PyObject *Appender_append(Appender *A, PyObject *const *args, Py_ssize_t nargs)
+{
+    if (nargs != 3) {
+        PyErr_SetString(PyExc_TypeError, "append(channel_id, log_time_ns, data)");
+        return NULL;
+    }
+    unsigned long channel;
+    long long log_time;
+    if (parse_head(args, &channel, &log_time) < 0) return NULL;
+    Py_buffer view;
+    if (PyObject_GetBuffer(args[2], &view, PyBUF_SIMPLE) < 0) return NULL;
+    const int rc = appender_put(A, channel, log_time, view.buf, view.len);
+    PyBuffer_Release(&view);
+    if (rc < 0) return NULL;
+    Py_RETURN_NONE;
+}
+
+static PyObject *Appender_append_row(Appender *A, PyObject *const *args, Py_ssize_t nargs)
+{
+    if (nargs != 4) {
+        PyErr_SetString(PyExc_TypeError, "append_row(channel_id, log_time_ns, encoder, values)");
+        return NULL;
+    }
+    unsigned long channel;
+    long long log_time;
+    if (parse_head(args, &channel, &log_time) < 0) return NULL;
+    PyObject *names = PyObject_GetAttr(args[2], s_names);
+    if (names == NULL) return NULL;
+    PyObject *kinds = PyObject_GetAttr(args[2], s_kinds);
+    if (kinds == NULL) { Py_DECREF(names); return NULL; }
+    PyObject *out = NULL, *dict = NULL, *data = NULL;
+    const Py_ssize_t n_values = PyObject_Length(args[3]);
+    if (n_values < 0) goto done;
+    if (!PyTuple_Check(names) || n_values != PyTuple_GET_SIZE(names)) {
+        /* RowEncoder.encode's message */
+        if (!PyTuple_Check(names)) {
+            PyErr_SetString(PyExc_TypeError, "append_row: encoder.names is not a tuple");
+            goto done;
+        }
+        PyObject *sep = PyUnicode_FromString(", ");
+        PyObject *joined = sep == NULL ? NULL : PyUnicode_Join(sep, names);
+        if (joined != NULL)
+            PyErr_Format(PyExc_ValueError, "expected %zd values (%U), got %zd",
+                         PyTuple_GET_SIZE(names), joined, n_values);
+        Py_XDECREF(sep);
+        Py_XDECREF(joined);
+        goto done;
+    }
+    PyObject *rd_args[3] = {names, kinds, args[3]};
+    dict = row_dict(NULL, rd_args, 3);
+    if (dict == NULL) goto done;
+    data = PyObject_CallOneArg(A->dumps, dict);
+    if (data == NULL) goto done;
+    if (!PyBytes_Check(data)) {
+        PyErr_SetString(PyExc_TypeError, "append_row: dumps did not return bytes");
+        goto done;
+    }
+    if (appender_put(A, channel, log_time, PyBytes_AS_STRING(data), PyBytes_GET_SIZE(data)) < 0)
+        goto done;
+    out = Py_NewRef(Py_None);
+done:
+    Py_DECREF(names);
+    Py_DECREF(kinds);
+    Py_XDECREF(dict);
+    Py_XDECREF(data);
+    return out;
+}
+
+static PyObject *Appender_sync(Appender *A, PyObject *unused)
+{
+    (void)unused;
+    if (appender_sync(A) < 0) return NULL;
+    Py_RETURN_NONE;
+}
+
+static PyObject *Appender_get_max(Appender *A, void *closure)
+{
+    (void)closure;
+    return PyLong_FromLongLong(A->max_log_time);
+}
+
+static PyObject *Appender_get_pending(Appender *A, void *closure)
+{
+    (void)closure;
+    return PyLong_FromSsize_t(A->n);
+}
+
+static PyMethodDef Appender_methods[] = {
+    {"append", (PyCFunction)(void (*)(void))Appender_append, METH_FASTCALL,
+     "append(channel_id, log_time_ns, data): MessageAppender.append"},
+    {"append_row", (PyCFunction)(void (*)(void))Appender_append_row, METH_FASTCALL,
+     "append_row(channel_id, log_time_ns, encoder, values): append of encoder.encode(values)"},
+    {"sync", (PyCFunction)Appender_sync, METH_NOARGS,
+     "sync(): the pending records into the chunk builder (before anything else touches it)"},
+    {NULL, NULL, 0, NULL},
+};
+
+static PyGetSetDef Appender_getset[] = {
+    {"max_log_time_ns", (getter)Appender_get_max, NULL, "the latest log time appended", NULL},
+    {"pending", (getter)Appender_get_pending, NULL, "records not yet in the chunk builder",
+     NULL},
+    {NULL, NULL, NULL, NULL, NULL},
+};
+
+static PyTypeObject AppenderType = {
+    PyVarObject_HEAD_INIT(NULL, 0)
+    .tp_name = "coordland._loop.Appender",
+    .tp_doc = "The run log's message appends, the chunk builder's bookkeeping per batch",
+    .tp_basicsize = sizeof(Appender),
+    .tp_itemsize = 0,
+    .tp_flags = Py_TPFLAGS_DEFAULT,
+    .tp_new = PyType_GenericNew,
+    .tp_init = (initproc)Appender_init,
+    .tp_dealloc = (destructor)Appender_dealloc,
+    .tp_methods = Appender_methods,
+    .tp_getset = Appender_getset,
+};
+
 static PyMethodDef module_methods[] = {
     {"row_dict", (PyCFunction)(void (*)(void))row_dict, METH_FASTCALL,
      "row_dict(names, kinds, values) -> RowEncoder.encode's dict of the values"},
@@ -732,8 +1189,8 @@ static struct PyModuleDef loop_module = {
 
 PyMODINIT_FUNC PyInit__loop(void)
 {
-    if (PyType_Ready(&StepType) < 0 || PyType_Ready(&ThrottleType) < 0 ||
-        PyType_Ready(&MakerType) < 0)
+    if (intern_names() < 0 || PyType_Ready(&StepType) < 0 || PyType_Ready(&ThrottleType) < 0 ||
+        PyType_Ready(&MakerType) < 0 || PyType_Ready(&AppenderType) < 0)
         return NULL;
     PyObject *mod = PyModule_Create(&loop_module);
     if (mod == NULL) return NULL;
@@ -748,7 +1205,8 @@ PyMODINIT_FUNC PyInit__loop(void)
         PyModule_AddIntConstant(mod, "K_REF_FIELD", K_REF_FIELD) < 0 ||
         PyModule_AddObjectRef(mod, "Step", (PyObject *)&StepType) < 0 ||
         PyModule_AddObjectRef(mod, "Throttle", (PyObject *)&ThrottleType) < 0 ||
-        PyModule_AddObjectRef(mod, "Maker", (PyObject *)&MakerType) < 0) {
+        PyModule_AddObjectRef(mod, "Maker", (PyObject *)&MakerType) < 0 ||
+        PyModule_AddObjectRef(mod, "Appender", (PyObject *)&AppenderType) < 0) {
         Py_DECREF(mod);
         return NULL;
     }

@@ -8,6 +8,15 @@ private attributes of mcap 1.x (``Writer.__chunk_builder``, ``__statistics``, ``
 ``RecordBuilder._buffer``); when they are missing or of an unexpected type it falls back to the
 public ``Writer.add_message``. ``tests/unit/test_log_writer.py`` checks that both paths give
 byte-identical files, read back by mcap's own seeking and streaming readers.
+
+Where ``coordland/_loop.c`` is built and the writer is a :class:`ChunkWriter`, the appends go
+through its ``Appender`` instead (issue 11): it writes each Message record into a buffer of its
+own and does the Python path's bookkeeping on mcap's objects (statistics, chunk times, message
+indexes) once per batch, when the chunk is finished or before anything else writes into the
+chunk (``MessageAppender.sync``: ChunkWriter's chunk finalisation calls it, so ``flush`` and
+``finish`` do; ``RunLogWriter._register`` calls it before a channel or schema record); the same
+bytes (``tests/unit/test_mcap_appender.py``). ``append_row`` is ``append`` of a
+``RowEncoder``'s encoding, in the same C call there.
 """
 
 from __future__ import annotations
@@ -16,13 +25,23 @@ import io
 import struct
 import zlib
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
+import orjson
 import zstandard
 from mcap._chunk_builder import ChunkBuilder
 from mcap.opcode import Opcode
 from mcap.records import Chunk, ChunkIndex, MessageIndex, Statistics
 from mcap.writer import CompressionType, IndexType, Writer
+
+from coordland.controllers import compiled
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+
+    from coordland.log.writer import RowEncoder
+
+_loop_module, _loop_problem = compiled.load("coordland._loop", compiled.LOOP_KERNEL_VERSION)
 
 #: zstd level of the run log's chunks. Level 1 against mcap's level 3 (``zstandard.compress``), on
 #: a 1 MiB chunk of a real baseline mission's messages (one-off measurement, 2026-12-16, best of
@@ -47,8 +66,12 @@ class ChunkWriter(Writer):
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
         self._zstd = zstandard.ZstdCompressor(level=ZSTD_LEVEL)
+        #: the compiled appender's sync (MessageAppender), called before a chunk is finished
+        self.pending_sync: Callable[[], None] | None = None
 
     def _Writer__finalize_chunk(self) -> None:  # noqa: N802 - overrides mcap's private method
+        if self.pending_sync is not None:  # the messages still in the compiled appender
+            self.pending_sync()
         builder: ChunkBuilder | None = self._Writer__chunk_builder  # type: ignore[attr-defined]
         if not builder or builder.num_messages == 0:
             return
@@ -118,9 +141,9 @@ _MESSAGE_FIXED_LENGTH = 2 + 4 + 8 + 8
 class MessageAppender:
     """Appends messages (sequence 0, publish time = log time) to a chunked ``Writer``."""
 
-    def __init__(self, writer: Writer, *, fast: bool = True) -> None:
+    def __init__(self, writer: Writer, *, fast: bool = True, compiled_path: bool = True) -> None:
         self._writer = writer
-        self.max_log_time_ns = -1
+        self._max_log_time_ns = -1
         builder = getattr(writer, "_Writer__chunk_builder", None)
         stats = getattr(writer, "_Writer__statistics", None)
         chunk_size = getattr(writer, "_Writer__chunk_size", None)
@@ -138,11 +161,44 @@ class MessageAppender:
         self._stats = stats
         self._chunk_size = chunk_size if isinstance(chunk_size, int) else 0
         self._finalize: Callable[[], None] | None = finalize if self.fast else None
+        #: coordland/_loop.c's Appender, where it is built and the writer is a ChunkWriter
+        #: (which syncs it before finishing a chunk); else None and the methods below run
+        self.compiled: Any = None
+        if (
+            self.fast
+            and compiled_path
+            and _loop_module is not None
+            and isinstance(writer, ChunkWriter)
+        ):
+            c = _loop_module.Appender(
+                builder, stats, self._chunk_size, finalize, MessageIndex, orjson.dumps
+            )
+            self.compiled = c
+            self.append = c.append  # type: ignore[method-assign]
+            self.append_row = c.append_row  # type: ignore[method-assign]
+            self.sync = c.sync  # type: ignore[method-assign]
+            writer.pending_sync = c.sync
+
+    @property
+    def max_log_time_ns(self) -> int:
+        """The latest log time appended so far (-1 before the first message)."""
+        c = self.compiled
+        return self._max_log_time_ns if c is None else int(c.max_log_time_ns)
+
+    def sync(self) -> None:
+        """Bring the chunk builder up to date (the compiled path's pending records); call it
+        before anything else reads or writes the chunk builder. Nothing to do here."""
+
+    def append_row(
+        self, channel_id: int, log_time_ns: int, encoder: RowEncoder, values: Sequence[Any]
+    ) -> None:
+        """``append(channel_id, log_time_ns, encoder.encode(values))``."""
+        self.append(channel_id, log_time_ns, encoder.encode(values))
 
     def append(self, channel_id: int, log_time_ns: int, data: bytes) -> None:
         """Add one message; same effect on the file as ``Writer.add_message``."""
-        if log_time_ns > self.max_log_time_ns:
-            self.max_log_time_ns = log_time_ns
+        if log_time_ns > self._max_log_time_ns:
+            self._max_log_time_ns = log_time_ns
         if not self.fast:
             self._writer.add_message(channel_id, log_time_ns, data, log_time_ns)
             return

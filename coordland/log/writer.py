@@ -255,6 +255,8 @@ class RunLogWriter:
             self._mcap.add_attachment(self._epoch_ns, self._epoch_ns, name, media_type, bytes(data))
         self._appender = MessageAppender(self._mcap, fast=fast_append)
         self._append = self._appender.append
+        #: append of a RowEncoder's encoding (one compiled call where coordland/_loop.c is built)
+        self._append_row = self._appender.append_row
         self._schema_ids: dict[str, tuple[int, bytes]] = {}
         self._channels: dict[str, _Channel] = {}
         self._listeners: list[LogListener] = []
@@ -330,6 +332,7 @@ class RunLogWriter:
             raise InputError(f"run log {self.path}: folder {folder} is not writable")
 
     def _register(self, topic: str, schema: Mapping[str, Any]) -> int:
+        self._appender.sync()  # the channel (and schema) record follows the messages so far
         name = str(schema["title"])
         data = json.dumps(schema, separators=_SEPARATORS).encode()
         known = self._schema_ids.get(name)
@@ -361,6 +364,11 @@ class RunLogWriter:
             listener.message(channel_id, log_time_ns, data)
 
         self._append = tee
+
+        def tee_row(channel_id: int, log_time_ns: int, encoder: RowEncoder, values: Any) -> None:
+            tee(channel_id, log_time_ns, encoder.encode(values))
+
+        self._append_row = tee_row
 
     @staticmethod
     def _make_fix_template(vehicle: str, index: int) -> str:
@@ -410,7 +418,7 @@ class RunLogWriter:
             channel = self._state_ch[vehicle]
         except KeyError:
             raise self._unknown(vehicle) from None
-        self._append(channel, self._epoch_ns + round(t_s * 1e9), self._state_row.encode(values))
+        self._append_row(channel, self._epoch_ns + round(t_s * 1e9), self._state_row, values)
 
     def command(self, vehicle: str, t_s: float, values: Sequence[Any]) -> None:
         """One ``/V/command`` message; ``values`` in ``COMMAND_FIELDS`` order."""
@@ -420,7 +428,7 @@ class RunLogWriter:
             channel = self._command_ch[vehicle]
         except KeyError:
             raise self._unknown(vehicle) from None
-        self._append(channel, self._epoch_ns + round(t_s * 1e9), self._command_row.encode(values))
+        self._append_row(channel, self._epoch_ns + round(t_s * 1e9), self._command_row, values)
 
     def touchdown(self, vehicle: str, t_s: float, values: Sequence[Any]) -> None:
         """The ``/V/touchdown`` message; ``values`` in ``TOUCHDOWN_FIELDS`` order."""
@@ -430,7 +438,7 @@ class RunLogWriter:
             channel = self._touchdown_ch[vehicle]
         except KeyError:
             raise self._unknown(vehicle) from None
-        self._append(channel, self._epoch_ns + round(t_s * 1e9), self._touchdown_row.encode(values))
+        self._append_row(channel, self._epoch_ns + round(t_s * 1e9), self._touchdown_row, values)
 
     def fix(self, vehicle: str, t_s: float, lat_deg: float, lon_deg: float, alt_m: float) -> None:
         """One ``/V/fix`` (foxglove.LocationFix) message; altitude in metres above sea level."""

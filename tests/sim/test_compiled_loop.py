@@ -61,3 +61,23 @@ def test_the_compiled_loop_step_flies_the_python_log(
     compiled = _fly(scenario, controller, tmp_path / "compiled.mcap")
     monkeypatch.setattr(runner, "loop_step", lambda *args, **kwargs: None)
     assert _fly(scenario, controller, tmp_path / "python.mcap") == compiled
+
+
+@pytest.mark.parametrize("in_process", [False, True])
+def test_the_compiled_appender_writes_the_python_log(
+    scenario: Scenario, in_process: bool, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The log's message appends (coordland/_loop.c Appender against MessageAppender's Python
+    path), in the writer's own process and in the run's."""
+    from coordland.log import mcap_append
+
+    make = controller_factory("fuzzy", ControllerOptions())
+
+    def fly(path: Path) -> bytes:
+        options = RunOptions(path, duration_s=DURATION_S, log_in_process=in_process)
+        run_scenario(scenario, make, "fuzzy", options)
+        return path.read_bytes()
+
+    compiled = fly(tmp_path / "compiled.mcap")
+    monkeypatch.setattr(mcap_append, "_loop_module", None)
+    assert fly(tmp_path / "python.mcap") == compiled
