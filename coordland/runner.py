@@ -431,16 +431,18 @@ def _run_scenario(
             if fdms is None or len(fdms.flights) != len(stepping):
                 fdms = _Stepping(stepping, step_fdms)
             n_sub = min(substeps, n_steps + 1 - k)
-            fdms.run(0, 1, k, fdm_dt, env, log)  # this k's step, then its pose (as logged so far)
-            if k % tf_every == 0:
-                log.pose(
-                    t_s, [_pose(f, ref_lat, ref_lon, scenario.runway.elevation_ft) for f in flights]
-                )
+            # the cycle's FDM steps in one call; /tf of this controller step (its poses are of
+            # the state read above) is logged after what the first sub-step logged and before
+            # what the later ones log, as if logged between them (nothing runs in between)
+            poses = (
+                [_pose(f, ref_lat, ref_lon, scenario.runway.elevation_ft) for f in flights]
+                if k % tf_every == 0
+                else None
+            )
+            fdms.run(0, n_sub, k, fdm_dt, env, log, t_s, poses)
             if t_s >= next_progress_s:
                 next_progress_s = t_s + PROGRESS_PERIOD_S
                 progress.update(completed=t_s, status=_progress_status(flights))
-            if n_sub > 1:
-                fdms.run(1, n_sub, k, fdm_dt, env, log)
             t_s = (k + n_sub - 1) * fdm_dt
             k += substeps
         for f in flights:
@@ -471,13 +473,25 @@ class _Stepping:
         self.alive = bytearray([1] * len(stepping))
 
     def run(
-        self, j0: int, j1: int, k: int, fdm_dt: float, env: dict[str, float], log: LogWriter
+        self,
+        j0: int,
+        j1: int,
+        k: int,
+        fdm_dt: float,
+        env: dict[str, float],
+        log: LogWriter,
+        pose_t_s: float = 0.0,
+        poses: list[tuple] | None = None,
     ) -> None:
-        """FDM steps k + j0 .. k + j1 - 1."""
+        """FDM steps k + j0 .. k + j1 - 1; ``poses`` (if any) are logged as /tf at ``pose_t_s``
+        right after what FDM step k logged (a touchdown, an end), before anything later."""
         n = len(self.flights)
         pos, end = j0 * n, j1 * n
         while True:
             event = self.step(self.runs, self.wows, self.watch, self.alive, pos, end)
+            if poses is not None and (event is None or event[0] >= n):
+                log.pose(pose_t_s, poses)
+                poses = None
             if event is None:
                 return
             pos, kind = event
