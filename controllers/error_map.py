@@ -32,12 +32,16 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from dataclasses import dataclass, replace
-from typing import ClassVar
+from typing import Any, ClassVar
 
+from coordland.controllers import compiled
 from coordland.controllers.base import Observation, PitchCommand, new_command
 from coordland.errors import InputError
 from coordland.model import VehicleModel
+
+_loop_module, _loop_problem = compiled.load("coordland._loop", compiled.LOOP_KERNEL_VERSION)
 
 LIMIT_DEG = 20.0  # paper Table 2
 #: The named augmentations, in the order they are applied and logged.
@@ -120,6 +124,12 @@ class ErrorMapController(ABC):
         """Hook for subclasses that blend another output in (the mimetic mode)."""
         return u
 
+    def _pure_map(self) -> Callable[[float, float, float], tuple[float, float]] | None:
+        """``_map`` as a callable without side effects that the compiled step may call (and
+        call again, should the Python step have to run after it), or None: then the Python
+        step always runs. Subclasses whose map is pure say so."""
+        return None
+
     def identity(self) -> dict[str, object]:
         """What flew, for the run metadata (subclasses add their parameters' hashes)."""
         return {"augmentation": list(self.augmentation.enabled)}
@@ -134,8 +144,39 @@ class ErrorMapController(ABC):
         self._alpha_filter, self._damper, self._integral = (
             k.on("alpha_filter"), k.on("damper"), k.on("integral")
         )  # fmt: skip
+        self._kernel = self._make_kernel()
+
+    def _make_kernel(self) -> Any:
+        """coordland/_loop.c's ErrorMap for this run: :meth:`step` after the first step and off
+        the wheels, in C with the same operations (tests/unit/test_error_map_kernel.py), where
+        it is built, the map is pure and nothing is blended in (``_extra`` is this class's) and
+        the gains are floats; else None (the Python step; the runner warns once where the loop
+        kernel is not built)."""
+        fn = self._pure_map()
+        k = self.augmentation
+        gains = (k.kq_deg_per_dps, k.damper_limit_deg, k.ki_deg_per_ft, k.integral_limit_deg,
+                 k.alpha_tau_s)  # fmt: skip
+        if (
+            _loop_module is None
+            or fn is None
+            or type(self)._extra is not ErrorMapController._extra
+            or not all(type(g) is float for g in gains)
+        ):
+            return None
+        return _loop_module.ErrorMap(
+            fn, new_command, self._alpha_filter, self._damper, self._integral, *gains
+        )
 
     def step(self, obs: Observation) -> PitchCommand:
+        kernel = self._kernel
+        if kernel is not None and self.trim_elevator_deg is not None and not obs.wow:
+            cmd = kernel.step(self, obs)
+            if cmd is not NotImplemented:
+                return cmd  # type: ignore[no-any-return]
+        return self._step_python(obs)
+
+    def _step_python(self, obs: Observation) -> PitchCommand:
+        """The step (the compiled one's reference)."""
         if self.trim_elevator_deg is None:
             self.trim_elevator_deg = obs.elevator_deg
         if obs.wow:

@@ -25,6 +25,8 @@
    step_fdms(...): the FDM-rate stepping of the lockstep loop (runner._step_fdms_python is the
    same in Python), see below.
 
+   ErrorMap(...): the error-map controllers' step (controllers/error_map.py), see below.
+
    Appender(...): the run log's message appends with the chunk builder's bookkeeping done per
    batch (coordland/log/mcap_append.py MessageAppender is the reference), see below. */
 
@@ -35,7 +37,7 @@
 #include <string.h>
 #include <structmember.h>
 
-#define KERNEL_VERSION 3
+#define KERNEL_VERSION 4
 #define MAX_FIELDS 64
 
 /* kinds of a field's source */
@@ -1149,6 +1151,229 @@ static PyTypeObject AppenderType = {
     .tp_getset = Appender_getset,
 };
 
+/* ErrorMap(map, new_command, alpha_filter, damper, integral, kq_deg_per_dps, damper_limit_deg,
+   ki_deg_per_ft, integral_limit_deg, alpha_tau_s): ErrorMapController.step
+   (controllers/error_map.py) after its first step and off the wheels, for a controller whose
+   map is the pure callable ``map`` and which blends nothing in (_extra is the base's). The
+   gains are the Augmentation's (exact floats, checked by the caller); the flags say which
+   loops fly. .step(ctrl, obs) reads the Observation and its References, reads and writes the
+   controller's alpha_ref_deg and integral_deg, fills ctrl._tel in place with the same keys in
+   the same order, and returns new_command(elevator, tvc, None, None): the Python step's
+   operations in its order (max/min as Python's: the first argument unless the second compares
+   past it), so the same bits (of a NaN result, the payload and sign may differ: the compiler
+   may swap a sum's operands; a NaN is null in the log either way). Anything it does not take (an Observation field, a reference
+   or a stored value that is not an exact float, a map result that is not a pair of exact
+   floats) returns NotImplemented before anything is written, and the Python step runs. */
+typedef struct {
+    PyObject_HEAD
+    PyObject *map, *new_command;
+    int alpha_filter, damper, integral;
+    double kq, damper_limit, ki, integral_limit, alpha_tau;
+} ErrorMap;
+
+static PyObject *s_refs, *s_dt_s, *s_alpha_deg, *s_gamma_deg, *s_hdot_fps, *s_q_dps,
+    *s_alpha_d_deg, *s_gamma_d_deg, *s_hdot_d_fps, *s_alpha_ref_deg, *s_integral_deg,
+    *s_trim_elevator_deg, *s_tel, *t_on_ground, *t_e_alpha, *t_e_gamma, *t_e_hdot, *t_u_tvc,
+    *t_u_elev, *t_integral, *t_damper, *t_alpha_d, *t_trim;
+
+static int intern_error_map_names(void)
+{
+    struct { PyObject **slot; const char *text; } names[] = {
+        {&s_refs, "refs"}, {&s_dt_s, "dt_s"}, {&s_alpha_deg, "alpha_deg"},
+        {&s_gamma_deg, "gamma_deg"}, {&s_hdot_fps, "hdot_fps"}, {&s_q_dps, "q_dps"},
+        {&s_alpha_d_deg, "alpha_d_deg"}, {&s_gamma_d_deg, "gamma_d_deg"},
+        {&s_hdot_d_fps, "hdot_d_fps"}, {&s_alpha_ref_deg, "alpha_ref_deg"},
+        {&s_integral_deg, "integral_deg"}, {&s_trim_elevator_deg, "trim_elevator_deg"},
+        {&s_tel, "_tel"}, {&t_on_ground, "on_ground"}, {&t_e_alpha, "e_alpha_deg"},
+        {&t_e_gamma, "e_gamma_deg"}, {&t_e_hdot, "e_hdot_fps"}, {&t_u_tvc, "u_tvc_deg"},
+        {&t_u_elev, "u_elevator_deg"}, {&t_integral, "integral_deg"},
+        {&t_damper, "damper_deg"}, {&t_alpha_d, "alpha_d_deg"},
+        {&t_trim, "trim_elevator_deg"},
+    };
+    for (size_t i = 0; i < sizeof names / sizeof names[0]; i++) {
+        *names[i].slot = PyUnicode_InternFromString(names[i].text);
+        if (*names[i].slot == NULL) return -1;
+    }
+    return 0;
+}
+
+static int ErrorMap_init(ErrorMap *E, PyObject *args, PyObject *kwds)
+{
+    PyObject *map, *new_command;
+    int af, dm, ig;
+    double kq, dl, ki, il, tau;
+    if (kwds != NULL && PyDict_GET_SIZE(kwds)) {
+        PyErr_SetString(PyExc_TypeError, "ErrorMap takes positional arguments only");
+        return -1;
+    }
+    if (!PyArg_ParseTuple(args, "OOpppddddd", &map, &new_command, &af, &dm, &ig, &kq, &dl, &ki,
+                          &il, &tau))
+        return -1;
+    Py_XSETREF(E->map, Py_NewRef(map));
+    Py_XSETREF(E->new_command, Py_NewRef(new_command));
+    E->alpha_filter = af;
+    E->damper = dm;
+    E->integral = ig;
+    E->kq = kq;
+    E->damper_limit = dl;
+    E->ki = ki;
+    E->integral_limit = il;
+    E->alpha_tau = tau;
+    return 0;
+}
+
+static void ErrorMap_dealloc(ErrorMap *E)
+{
+    Py_XDECREF(E->map);
+    Py_XDECREF(E->new_command);
+    Py_TYPE(E)->tp_free((PyObject *)E);
+}
+
+/* attribute ``name`` of ``obj`` as a double, if it is an exact float; 1 taken, 0 not, -1 error */
+static int exact_float(PyObject *obj, PyObject *name, double *out, PyObject **keep)
+{
+    PyObject *v = PyObject_GetAttr(obj, name);
+    if (v == NULL) return -1;
+    if (!PyFloat_CheckExact(v)) {
+        Py_DECREF(v);
+        return 0;
+    }
+    *out = PyFloat_AS_DOUBLE(v);
+    if (keep != NULL) *keep = v;
+    else Py_DECREF(v);
+    return 1;
+}
+
+/* Python's max(-lim, min(lim, v)) on floats: min(a, b) is b if b < a else a; max(a, b) is b
+   if b > a else a */
+static inline double bound(double lim, double v)
+{
+    const double m = v < lim ? v : lim;
+    const double neg = -lim;
+    return m > neg ? m : neg;
+}
+
+static PyObject *ErrorMap_step(ErrorMap *E, PyObject *const *args, Py_ssize_t nargs)
+{
+    if (nargs != 2) {
+        PyErr_SetString(PyExc_TypeError, "step(controller, observation)");
+        return NULL;
+    }
+    PyObject *ctrl = args[0], *obs = args[1];
+    PyObject *refs = NULL, *trim = NULL, *tel = NULL, *u = NULL, *result = NULL;
+    PyObject *o_alpha_d = NULL, *o_integral = NULL, *o_damper = NULL, *o_e[3] = {NULL, NULL, NULL};
+    PyObject *o_elev = NULL, *args3[3];
+    double dt, alpha, gamma, hdot, q = 0.0, ad, gd, hd, a_ref = 0.0, integral, trim_v;
+    int taken;
+#define TAKE(obj, name, out, keep)                                                             \
+    do {                                                                                       \
+        taken = exact_float((obj), (name), (out), (keep));                                     \
+        if (taken < 0) goto done;                                                              \
+        if (taken == 0) goto not_taken;                                                        \
+    } while (0)
+    refs = PyObject_GetAttr(obs, s_refs);
+    if (refs == NULL) goto done;
+    TAKE(obs, s_dt_s, &dt, NULL);
+    TAKE(obs, s_alpha_deg, &alpha, NULL);
+    TAKE(obs, s_gamma_deg, &gamma, NULL);
+    TAKE(obs, s_hdot_fps, &hdot, NULL);
+    if (E->damper) TAKE(obs, s_q_dps, &q, NULL);
+    TAKE(refs, s_alpha_d_deg, &ad, E->alpha_filter ? NULL : &o_alpha_d);
+    TAKE(refs, s_gamma_d_deg, &gd, NULL);
+    TAKE(refs, s_hdot_d_fps, &hd, NULL);
+    TAKE(ctrl, s_trim_elevator_deg, &trim_v, &trim);
+    TAKE(ctrl, s_integral_deg, &integral, &o_integral);
+    if (E->alpha_filter) {
+        PyObject *a = PyObject_GetAttr(ctrl, s_alpha_ref_deg);
+        if (a == NULL) goto done;
+        if (a == Py_None) a_ref = ad;
+        else if (PyFloat_CheckExact(a)) a_ref = PyFloat_AS_DOUBLE(a);
+        else {
+            Py_DECREF(a);
+            goto not_taken;
+        }
+        Py_DECREF(a);
+    }
+    tel = PyObject_GetAttr(ctrl, s_tel);
+    if (tel == NULL) goto done;
+    if (!PyDict_CheckExact(tel)) goto not_taken;
+    double alpha_d = ad;
+    if (E->alpha_filter) {
+        alpha_d = a_ref + (alpha - a_ref) * dt / (E->alpha_tau + dt);
+        o_alpha_d = PyFloat_FromDouble(alpha_d);
+        if (o_alpha_d == NULL) goto done;
+    }
+    const double e[3] = {alpha - alpha_d, gamma - gd, hdot - hd};
+    for (int i = 0; i < 3; i++) {
+        o_e[i] = PyFloat_FromDouble(e[i]);
+        if (o_e[i] == NULL) goto done;
+        args3[i] = o_e[i];
+    }
+    u = PyObject_Vectorcall(E->map, args3, 3, NULL);
+    if (u == NULL) goto done;
+    if (!PyTuple_CheckExact(u) || PyTuple_GET_SIZE(u) != 2 ||
+        !PyFloat_CheckExact(PyTuple_GET_ITEM(u, 0)) || !PyFloat_CheckExact(PyTuple_GET_ITEM(u, 1)))
+        goto not_taken; /* nothing written yet: the Python step runs (the map is pure) */
+    /* from here on, the Python step's writes */
+    if (E->alpha_filter && PyObject_SetAttr(ctrl, s_alpha_ref_deg, o_alpha_d) < 0) goto done;
+    double damper = 0.0;
+    if (E->damper) damper = bound(E->damper_limit, E->kq * q);
+    o_damper = PyFloat_FromDouble(damper);
+    if (o_damper == NULL) goto done;
+    if (E->integral) {
+        integral = bound(E->integral_limit, integral + E->ki * e[2] * dt);
+        Py_SETREF(o_integral, PyFloat_FromDouble(integral));
+        if (o_integral == NULL || PyObject_SetAttr(ctrl, s_integral_deg, o_integral) < 0)
+            goto done;
+    }
+    PyObject *tvc = PyTuple_GET_ITEM(u, 0), *u1 = PyTuple_GET_ITEM(u, 1);
+    o_elev = PyFloat_FromDouble(trim_v + PyFloat_AS_DOUBLE(u1) + damper + integral);
+    if (o_elev == NULL) goto done;
+    if (PyDict_SetItem(tel, t_on_ground, Py_False) < 0 ||
+        PyDict_SetItem(tel, t_e_alpha, o_e[0]) < 0 || PyDict_SetItem(tel, t_e_gamma, o_e[1]) < 0 ||
+        PyDict_SetItem(tel, t_e_hdot, o_e[2]) < 0 || PyDict_SetItem(tel, t_u_tvc, tvc) < 0 ||
+        PyDict_SetItem(tel, t_u_elev, u1) < 0 || PyDict_SetItem(tel, t_integral, o_integral) < 0 ||
+        PyDict_SetItem(tel, t_damper, o_damper) < 0 ||
+        PyDict_SetItem(tel, t_alpha_d, o_alpha_d) < 0 || PyDict_SetItem(tel, t_trim, trim) < 0)
+        goto done;
+    PyObject *cargs[4] = {o_elev, tvc, Py_None, Py_None};
+    result = PyObject_Vectorcall(E->new_command, cargs, 4, NULL);
+    goto done;
+not_taken:
+    result = Py_NewRef(Py_NotImplemented);
+done:
+#undef TAKE
+    Py_XDECREF(refs);
+    Py_XDECREF(trim);
+    Py_XDECREF(tel);
+    Py_XDECREF(u);
+    Py_XDECREF(o_alpha_d);
+    Py_XDECREF(o_integral);
+    Py_XDECREF(o_damper);
+    Py_XDECREF(o_elev);
+    for (int i = 0; i < 3; i++) Py_XDECREF(o_e[i]);
+    return result;
+}
+
+static PyMethodDef ErrorMap_methods[] = {
+    {"step", (PyCFunction)(void (*)(void))ErrorMap_step, METH_FASTCALL,
+     "step(controller, observation) -> PitchCommand, or NotImplemented (the Python step)"},
+    {NULL, NULL, 0, NULL},
+};
+
+static PyTypeObject ErrorMapType = {
+    PyVarObject_HEAD_INIT(NULL, 0)
+    .tp_name = "coordland._loop.ErrorMap",
+    .tp_doc = "ErrorMapController.step after the first step, off the wheels",
+    .tp_basicsize = sizeof(ErrorMap),
+    .tp_itemsize = 0,
+    .tp_flags = Py_TPFLAGS_DEFAULT,
+    .tp_new = PyType_GenericNew,
+    .tp_init = (initproc)ErrorMap_init,
+    .tp_dealloc = (destructor)ErrorMap_dealloc,
+    .tp_methods = ErrorMap_methods,
+};
+
 static PyMethodDef module_methods[] = {
     {"row_dict", (PyCFunction)(void (*)(void))row_dict, METH_FASTCALL,
      "row_dict(names, kinds, values) -> RowEncoder.encode's dict of the values"},
@@ -1189,8 +1414,9 @@ static struct PyModuleDef loop_module = {
 
 PyMODINIT_FUNC PyInit__loop(void)
 {
-    if (intern_names() < 0 || PyType_Ready(&StepType) < 0 || PyType_Ready(&ThrottleType) < 0 ||
-        PyType_Ready(&MakerType) < 0 || PyType_Ready(&AppenderType) < 0)
+    if (intern_names() < 0 || intern_error_map_names() < 0 || PyType_Ready(&StepType) < 0 || PyType_Ready(&ThrottleType) < 0 ||
+        PyType_Ready(&MakerType) < 0 || PyType_Ready(&AppenderType) < 0 ||
+        PyType_Ready(&ErrorMapType) < 0)
         return NULL;
     PyObject *mod = PyModule_Create(&loop_module);
     if (mod == NULL) return NULL;
@@ -1206,7 +1432,8 @@ PyMODINIT_FUNC PyInit__loop(void)
         PyModule_AddObjectRef(mod, "Step", (PyObject *)&StepType) < 0 ||
         PyModule_AddObjectRef(mod, "Throttle", (PyObject *)&ThrottleType) < 0 ||
         PyModule_AddObjectRef(mod, "Maker", (PyObject *)&MakerType) < 0 ||
-        PyModule_AddObjectRef(mod, "Appender", (PyObject *)&AppenderType) < 0) {
+        PyModule_AddObjectRef(mod, "Appender", (PyObject *)&AppenderType) < 0 ||
+        PyModule_AddObjectRef(mod, "ErrorMap", (PyObject *)&ErrorMapType) < 0) {
         Py_DECREF(mod);
         return NULL;
     }

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+from collections.abc import Callable
 from typing import ClassVar
 
 from coordland.controllers.error_map import Augmentation, ErrorMapController
@@ -36,3 +37,9 @@ class FuzzyController(ErrorMapController):
         self, e_alpha_deg: float, e_gamma_deg: float, e_hdot_fps: float
     ) -> tuple[float, float]:
         return self.engine.evaluate_one(e_alpha_deg, e_gamma_deg, e_hdot_fps)
+
+    def _pure_map(self) -> Callable[[float, float, float], tuple[float, float]] | None:
+        # the compiled Mamdani kernel's one-sample call itself where it is built (what
+        # evaluate_one calls), else evaluate_one on the numpy path (pure as well)
+        kernel = self.engine._kernel
+        return kernel.one if kernel is not None else self.engine.evaluate_one

@@ -14,6 +14,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import ClassVar
@@ -65,6 +66,9 @@ class RmncController(ErrorMapController):
         self, e_alpha_deg: float, e_gamma_deg: float, e_hdot_fps: float
     ) -> tuple[float, float]:
         return self._forward(e_alpha_deg, e_gamma_deg, e_hdot_fps)
+
+    def _pure_map(self) -> Callable[[float, float, float], tuple[float, float]] | None:
+        return self._forward  # the clipped forward pass: no state
 
 
 @dataclass(frozen=True, slots=True)

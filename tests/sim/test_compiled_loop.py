@@ -81,3 +81,14 @@ def test_the_compiled_appender_writes_the_python_log(
     compiled = fly(tmp_path / "compiled.mcap")
     monkeypatch.setattr(mcap_append, "_loop_module", None)
     assert fly(tmp_path / "python.mcap") == compiled
+
+
+@pytest.mark.parametrize("controller", ["fuzzy", "rmnc"])
+def test_the_compiled_error_map_step_flies_the_python_log(
+    scenario: Scenario, controller: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from coordland.controllers.error_map import ErrorMapController
+
+    compiled = _fly(scenario, controller, tmp_path / "compiled.mcap")
+    monkeypatch.setattr(ErrorMapController, "_make_kernel", lambda self: None)
+    assert _fly(scenario, controller, tmp_path / "python.mcap") == compiled
