@@ -23,14 +23,21 @@
    .state_row(raw, refs, h_ref, t_s) -> the /V/state tuple: runner.state_values.
 
    step_fdms(...): the FDM-rate stepping of the lockstep loop (runner._step_fdms_python is the
-   same in Python), see below. */
+   same in Python), see below.
+
+   ErrorMap(...): the error-map controllers' step (controllers/error_map.py), see below.
+
+   Appender(...): the run log's message appends with the chunk builder's bookkeeping done per
+   batch (coordland/log/mcap_append.py MessageAppender is the reference), see below. */
 
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #include <math.h>
+#include <stdint.h>
+#include <string.h>
 #include <structmember.h>
 
-#define KERNEL_VERSION 2
+#define KERNEL_VERSION 4
 #define MAX_FIELDS 64
 
 /* kinds of a field's source */
@@ -692,6 +699,681 @@ done:
     return out;
 }
 
+/* Appender(builder, stats, chunk_size, maybe_finalize, index_type, dumps): the run log's
+   message appends (coordland/log/mcap_append.py MessageAppender.append is the reference, and
+   the fallback), with the bookkeeping on mcap's objects done per batch instead of per message.
+   Each append writes the Message record (opcode, length, channel id, sequence 0, log time,
+   publish time = log time, the data) into a pending buffer of its own and keeps (channel, log
+   time, offset); sync() moves the pending records, in order, into the chunk builder's buffer
+   and does what MessageAppender.append would have done per message, in the same order: the
+   file statistics (message start and end times, per-channel counts in their order of first
+   appearance, message count), the chunk builder's times and message count, and each channel's
+   message index (made on first use, in that order), each offset its record's position in the
+   builder's buffer. Whoever reads or writes the chunk builder calls sync() first:
+   ChunkWriter's chunk finalisation (so flush and finish), RunLogWriter._register (a channel or
+   schema record enters the chunk). As MessageAppender, an append that takes the builder's
+   buffer past chunk_size finishes the chunk (sync, then maybe_finalize, Writer's own check).
+   append_row(channel, log_time, encoder, values): RowEncoder.encode (row_dict above, then
+   dumps) followed by append. */
+
+typedef struct {
+    uint16_t channel;
+    long long log_time;
+    Py_ssize_t offset; /* in the pending buffer */
+} Pending;
+
+typedef struct {
+    PyObject_HEAD
+    PyObject *builder, *stats, *finalize, *index_type, *dumps;
+    Py_ssize_t chunk_size;
+    char *buf;
+    Py_ssize_t len, cap;
+    Pending *items;
+    Py_ssize_t n, n_cap;
+    Py_ssize_t base; /* the builder buffer's size when the pending records started; -1 unknown */
+    long long max_log_time;
+} Appender;
+
+static PyObject *s_record_writer, *s_buffer, *s_tell, *s_write, *s_message_count,
+    *s_message_start_time, *s_message_end_time, *s_channel_message_counts, *s_num_messages,
+    *s_message_indices, *s_records, *s_channel_id, *s_names, *s_kinds;
+
+static int intern_names(void)
+{
+    struct { PyObject **slot; const char *text; } names[] = {
+        {&s_record_writer, "record_writer"}, {&s_buffer, "_buffer"}, {&s_tell, "tell"},
+        {&s_write, "write"}, {&s_message_count, "message_count"},
+        {&s_message_start_time, "message_start_time"},
+        {&s_message_end_time, "message_end_time"},
+        {&s_channel_message_counts, "channel_message_counts"},
+        {&s_num_messages, "num_messages"}, {&s_message_indices, "message_indices"},
+        {&s_records, "records"}, {&s_channel_id, "channel_id"}, {&s_names, "names"},
+        {&s_kinds, "_kinds"},
+    };
+    for (size_t i = 0; i < sizeof names / sizeof names[0]; i++) {
+        *names[i].slot = PyUnicode_InternFromString(names[i].text);
+        if (*names[i].slot == NULL) return -1;
+    }
+    return 0;
+}
+
+static int Appender_init(Appender *A, PyObject *args, PyObject *kwds)
+{
+    PyObject *builder, *stats, *finalize, *index_type, *dumps;
+    Py_ssize_t chunk_size;
+    if (kwds != NULL && PyDict_GET_SIZE(kwds)) {
+        PyErr_SetString(PyExc_TypeError, "Appender takes positional arguments only");
+        return -1;
+    }
+    if (!PyArg_ParseTuple(args, "OOnOOO", &builder, &stats, &chunk_size, &finalize, &index_type,
+                          &dumps))
+        return -1;
+    if (A->n) {
+        PyErr_SetString(PyExc_ValueError, "Appender: records are pending");
+        return -1;
+    }
+    Py_XSETREF(A->builder, Py_NewRef(builder));
+    Py_XSETREF(A->stats, Py_NewRef(stats));
+    Py_XSETREF(A->finalize, Py_NewRef(finalize));
+    Py_XSETREF(A->index_type, Py_NewRef(index_type));
+    Py_XSETREF(A->dumps, Py_NewRef(dumps));
+    A->chunk_size = chunk_size;
+    A->base = -1;
+    A->max_log_time = -1;
+    return 0;
+}
+
+static void Appender_dealloc(Appender *A)
+{
+    Py_XDECREF(A->builder);
+    Py_XDECREF(A->stats);
+    Py_XDECREF(A->finalize);
+    Py_XDECREF(A->index_type);
+    Py_XDECREF(A->dumps);
+    PyMem_Free(A->buf);
+    PyMem_Free(A->items);
+    Py_TYPE(A)->tp_free((PyObject *)A);
+}
+
+/* the chunk builder's current record buffer (RecordBuilder.end replaces it with a new one) */
+static PyObject *builder_buffer(Appender *A)
+{
+    PyObject *rw = PyObject_GetAttr(A->builder, s_record_writer);
+    if (rw == NULL) return NULL;
+    PyObject *buffer = PyObject_GetAttr(rw, s_buffer);
+    Py_DECREF(rw);
+    return buffer;
+}
+
+static int get_ll(PyObject *obj, PyObject *name, long long *out)
+{
+    PyObject *v = PyObject_GetAttr(obj, name);
+    if (v == NULL) return -1;
+    *out = PyLong_AsLongLong(v);
+    Py_DECREF(v);
+    return (*out == -1 && PyErr_Occurred()) ? -1 : 0;
+}
+
+static int set_ll(PyObject *obj, PyObject *name, long long value)
+{
+    PyObject *v = PyLong_FromLongLong(value);
+    if (v == NULL) return -1;
+    const int rc = PyObject_SetAttr(obj, name, v);
+    Py_DECREF(v);
+    return rc;
+}
+
+#define MAX_SYNC_CHANNELS 256
+
+/* move the pending records into the chunk builder, as MessageAppender.append would have */
+static int appender_sync(Appender *A)
+{
+    A->base = -1;
+    if (A->n == 0) return 0;
+    int rc = -1;
+    PyObject *buffer = NULL, *view = NULL, *r = NULL, *counts = NULL, *indices = NULL;
+    PyObject *lists[MAX_SYNC_CHANNELS];
+    uint16_t seen[MAX_SYNC_CHANNELS];
+    long long per[MAX_SYNC_CHANNELS];
+    int n_seen = 0;
+    buffer = builder_buffer(A);
+    if (buffer == NULL) goto done;
+    r = PyObject_CallMethodNoArgs(buffer, s_tell);
+    if (r == NULL) goto done;
+    const Py_ssize_t t0 = PyLong_AsSsize_t(r);
+    Py_CLEAR(r);
+    if (t0 == -1 && PyErr_Occurred()) goto done;
+    view = PyMemoryView_FromMemory(A->buf, A->len, PyBUF_READ);
+    if (view == NULL) goto done;
+    r = PyObject_CallMethodOneArg(buffer, s_write, view);
+    if (r == NULL) goto done;
+    Py_CLEAR(r);
+    /* Writer.add_message's file statistics */
+    long long sc, ss, se, bn, bs, be;
+    if (get_ll(A->stats, s_message_count, &sc) < 0 ||
+        get_ll(A->stats, s_message_start_time, &ss) < 0 ||
+        get_ll(A->stats, s_message_end_time, &se) < 0 ||
+        get_ll(A->builder, s_num_messages, &bn) < 0 ||
+        get_ll(A->builder, s_message_start_time, &bs) < 0 ||
+        get_ll(A->builder, s_message_end_time, &be) < 0)
+        goto done;
+    counts = PyObject_GetAttr(A->stats, s_channel_message_counts);
+    indices = PyObject_GetAttr(A->builder, s_message_indices);
+    if (counts == NULL || indices == NULL) goto done;
+    if (!PyDict_Check(indices)) {
+        PyErr_SetString(PyExc_TypeError, "Appender: message_indices is not a dict");
+        goto done;
+    }
+    for (Py_ssize_t k = 0; k < A->n; k++) {
+        const Pending *p = &A->items[k];
+        const long long t = p->log_time;
+        if (sc == 0 || t < ss) ss = t;
+        if (t > se) se = t;
+        sc++;
+        if (bn == 0 || t < bs) bs = t;
+        if (t > be) be = t;
+        bn++;
+        int j = 0;
+        while (j < n_seen && seen[j] != p->channel) j++;
+        if (j == n_seen) { /* first message of this channel in this batch */
+            if (n_seen == MAX_SYNC_CHANNELS) {
+                PyErr_SetString(PyExc_ValueError, "Appender: too many channels in one batch");
+                goto done;
+            }
+            PyObject *key = PyLong_FromLong(p->channel);
+            if (key == NULL) goto done;
+            /* channel_message_counts[channel] (a defaultdict(int): a new key is made here, in
+               this order, as the first += would) */
+            PyObject *c = PyObject_GetItem(counts, key);
+            if (c == NULL) { Py_DECREF(key); goto done; }
+            Py_DECREF(c);
+            PyObject *index = PyDict_GetItemWithError(indices, key);
+            if (index == NULL) {
+                if (PyErr_Occurred()) { Py_DECREF(key); goto done; }
+                PyObject *records = PyList_New(0), *kw = NULL, *empty = NULL;
+                if (records != NULL) kw = Py_BuildValue("{sOsO}", "channel_id", key, "records", records);
+                if (kw != NULL) empty = PyTuple_New(0);
+                if (empty != NULL) index = PyObject_Call(A->index_type, empty, kw);
+                Py_XDECREF(records);
+                Py_XDECREF(kw);
+                Py_XDECREF(empty);
+                if (index == NULL || PyDict_SetItem(indices, key, index) < 0) {
+                    Py_XDECREF(index);
+                    Py_DECREF(key);
+                    goto done;
+                }
+                Py_DECREF(index); /* the dict holds it */
+            }
+            Py_DECREF(key);
+            PyObject *records = PyObject_GetAttr(index, s_records);
+            if (records == NULL) goto done;
+            if (!PyList_Check(records)) {
+                Py_DECREF(records);
+                PyErr_SetString(PyExc_TypeError, "Appender: MessageIndex.records is not a list");
+                goto done;
+            }
+            seen[j] = p->channel;
+            lists[j] = records; /* a new reference, released below */
+            per[j] = 0;
+            n_seen++;
+        }
+        per[j]++;
+        PyObject *pair = Py_BuildValue("(Ln)", t, t0 + p->offset);
+        if (pair == NULL) goto done;
+        const int bad = PyList_Append(lists[j], pair);
+        Py_DECREF(pair);
+        if (bad) goto done;
+    }
+    for (int j = 0; j < n_seen; j++) {
+        PyObject *key = PyLong_FromLong(seen[j]);
+        if (key == NULL) goto done;
+        PyObject *c = PyObject_GetItem(counts, key);
+        PyObject *add = c == NULL ? NULL : PyLong_FromLongLong(per[j]);
+        PyObject *sum = add == NULL ? NULL : PyNumber_Add(c, add);
+        const int bad = sum == NULL || PyObject_SetItem(counts, key, sum) < 0;
+        Py_XDECREF(c);
+        Py_XDECREF(add);
+        Py_XDECREF(sum);
+        Py_DECREF(key);
+        if (bad) goto done;
+    }
+    if (set_ll(A->stats, s_message_start_time, ss) < 0 ||
+        set_ll(A->stats, s_message_end_time, se) < 0 ||
+        set_ll(A->stats, s_message_count, sc) < 0 ||
+        set_ll(A->builder, s_message_start_time, bs) < 0 ||
+        set_ll(A->builder, s_message_end_time, be) < 0 ||
+        set_ll(A->builder, s_num_messages, bn) < 0)
+        goto done;
+    rc = 0;
+done:
+    for (int j = 0; j < n_seen; j++) Py_DECREF(lists[j]);
+    if (view != NULL) {
+        PyObject *rel = PyObject_CallMethod(view, "release", NULL);
+        Py_XDECREF(rel);
+        if (rel == NULL && rc == 0) rc = -1;
+        Py_DECREF(view);
+    }
+    Py_XDECREF(buffer);
+    Py_XDECREF(r);
+    Py_XDECREF(counts);
+    Py_XDECREF(indices);
+    A->n = 0; /* what was pending is in the builder, or the file is broken either way */
+    A->len = 0;
+    return rc;
+}
+
+static int appender_put(Appender *A, unsigned long channel, long long log_time,
+                        const char *data, Py_ssize_t size)
+{
+    if (log_time > A->max_log_time) A->max_log_time = log_time;
+    if (A->base < 0) {
+        PyObject *buffer = builder_buffer(A);
+        if (buffer == NULL) return -1;
+        PyObject *r = PyObject_CallMethodNoArgs(buffer, s_tell);
+        Py_DECREF(buffer);
+        if (r == NULL) return -1;
+        A->base = PyLong_AsSsize_t(r);
+        Py_DECREF(r);
+        if (A->base == -1 && PyErr_Occurred()) return -1;
+    }
+    const Py_ssize_t need = A->len + 31 + size;
+    if (need > A->cap) {
+        Py_ssize_t cap = A->cap ? A->cap : (Py_ssize_t)1 << 16;
+        while (cap < need) cap *= 2;
+        char *buf = PyMem_Realloc(A->buf, (size_t)cap);
+        if (buf == NULL) { PyErr_NoMemory(); return -1; }
+        A->buf = buf;
+        A->cap = cap;
+    }
+    if (A->n == A->n_cap) {
+        const Py_ssize_t cap = A->n_cap ? 2 * A->n_cap : 1024;
+        Pending *items = PyMem_Realloc(A->items, (size_t)cap * sizeof(Pending));
+        if (items == NULL) { PyErr_NoMemory(); return -1; }
+        A->items = items;
+        A->n_cap = cap;
+    }
+    A->items[A->n].channel = (uint16_t)channel;
+    A->items[A->n].log_time = log_time;
+    A->items[A->n].offset = A->len;
+    A->n++;
+    /* struct "<BQHIQQ": opcode 0x05, record length, channel id, sequence, log and publish time */
+    unsigned char *h = (unsigned char *)A->buf + A->len;
+    const uint64_t length = 2 + 4 + 8 + 8 + (uint64_t)size, t = (uint64_t)log_time;
+    h[0] = 0x05;
+    for (int i = 0; i < 8; i++) h[1 + i] = (unsigned char)(length >> (8 * i));
+    h[9] = (unsigned char)channel;
+    h[10] = (unsigned char)(channel >> 8);
+    h[11] = h[12] = h[13] = h[14] = 0;
+    for (int i = 0; i < 8; i++) h[15 + i] = h[23 + i] = (unsigned char)(t >> (8 * i));
+    memcpy(A->buf + A->len + 31, data, (size_t)size);
+    A->len = need;
+    if (A->base + A->len > A->chunk_size) { /* Writer.__maybe_finalize_chunk */
+        if (appender_sync(A) < 0) return -1;
+        PyObject *r = PyObject_CallNoArgs(A->finalize);
+        if (r == NULL) return -1;
+        Py_DECREF(r);
+    }
+    return 0;
+}
+
+static int parse_head(PyObject *const *args, unsigned long *channel, long long *log_time)
+{
+    *channel = PyLong_AsUnsignedLong(args[0]);
+    if (*channel == (unsigned long)-1 && PyErr_Occurred()) return -1;
+    if (*channel > 0xFFFF) {
+        PyErr_SetString(PyExc_OverflowError, "Appender: channel id must fit in 16 bits");
+        return -1;
+    }
+    *log_time = PyLong_AsLongLong(args[1]);
+    if (*log_time == -1 && PyErr_Occurred()) return -1;
+    if (*log_time < 0) {
+        PyErr_SetString(PyExc_OverflowError, "Appender: log time must be >= 0");
+        return -1;
+    }
+    return 0;
+}
+
+static PyObject *Appender_append(Appender *A, PyObject *const *args, Py_ssize_t nargs)
+{
+    if (nargs != 3) {
+        PyErr_SetString(PyExc_TypeError, "append(channel_id, log_time_ns, data)");
+        return NULL;
+    }
+    unsigned long channel;
+    long long log_time;
+    if (parse_head(args, &channel, &log_time) < 0) return NULL;
+    Py_buffer view;
+    if (PyObject_GetBuffer(args[2], &view, PyBUF_SIMPLE) < 0) return NULL;
+    const int rc = appender_put(A, channel, log_time, view.buf, view.len);
+    PyBuffer_Release(&view);
+    if (rc < 0) return NULL;
+    Py_RETURN_NONE;
+}
+
+static PyObject *Appender_append_row(Appender *A, PyObject *const *args, Py_ssize_t nargs)
+{
+    if (nargs != 4) {
+        PyErr_SetString(PyExc_TypeError, "append_row(channel_id, log_time_ns, encoder, values)");
+        return NULL;
+    }
+    unsigned long channel;
+    long long log_time;
+    if (parse_head(args, &channel, &log_time) < 0) return NULL;
+    PyObject *names = PyObject_GetAttr(args[2], s_names);
+    if (names == NULL) return NULL;
+    PyObject *kinds = PyObject_GetAttr(args[2], s_kinds);
+    if (kinds == NULL) { Py_DECREF(names); return NULL; }
+    PyObject *out = NULL, *dict = NULL, *data = NULL;
+    const Py_ssize_t n_values = PyObject_Length(args[3]);
+    if (n_values < 0) goto done;
+    if (!PyTuple_Check(names) || n_values != PyTuple_GET_SIZE(names)) {
+        /* RowEncoder.encode's message */
+        if (!PyTuple_Check(names)) {
+            PyErr_SetString(PyExc_TypeError, "append_row: encoder.names is not a tuple");
+            goto done;
+        }
+        PyObject *sep = PyUnicode_FromString(", ");
+        PyObject *joined = sep == NULL ? NULL : PyUnicode_Join(sep, names);
+        if (joined != NULL)
+            PyErr_Format(PyExc_ValueError, "expected %zd values (%U), got %zd",
+                         PyTuple_GET_SIZE(names), joined, n_values);
+        Py_XDECREF(sep);
+        Py_XDECREF(joined);
+        goto done;
+    }
+    PyObject *rd_args[3] = {names, kinds, args[3]};
+    dict = row_dict(NULL, rd_args, 3);
+    if (dict == NULL) goto done;
+    data = PyObject_CallOneArg(A->dumps, dict);
+    if (data == NULL) goto done;
+    if (!PyBytes_Check(data)) {
+        PyErr_SetString(PyExc_TypeError, "append_row: dumps did not return bytes");
+        goto done;
+    }
+    if (appender_put(A, channel, log_time, PyBytes_AS_STRING(data), PyBytes_GET_SIZE(data)) < 0)
+        goto done;
+    out = Py_NewRef(Py_None);
+done:
+    Py_DECREF(names);
+    Py_DECREF(kinds);
+    Py_XDECREF(dict);
+    Py_XDECREF(data);
+    return out;
+}
+
+static PyObject *Appender_sync(Appender *A, PyObject *unused)
+{
+    (void)unused;
+    if (appender_sync(A) < 0) return NULL;
+    Py_RETURN_NONE;
+}
+
+static PyObject *Appender_get_max(Appender *A, void *closure)
+{
+    (void)closure;
+    return PyLong_FromLongLong(A->max_log_time);
+}
+
+static PyObject *Appender_get_pending(Appender *A, void *closure)
+{
+    (void)closure;
+    return PyLong_FromSsize_t(A->n);
+}
+
+static PyMethodDef Appender_methods[] = {
+    {"append", (PyCFunction)(void (*)(void))Appender_append, METH_FASTCALL,
+     "append(channel_id, log_time_ns, data): MessageAppender.append"},
+    {"append_row", (PyCFunction)(void (*)(void))Appender_append_row, METH_FASTCALL,
+     "append_row(channel_id, log_time_ns, encoder, values): append of encoder.encode(values)"},
+    {"sync", (PyCFunction)Appender_sync, METH_NOARGS,
+     "sync(): the pending records into the chunk builder (before anything else touches it)"},
+    {NULL, NULL, 0, NULL},
+};
+
+static PyGetSetDef Appender_getset[] = {
+    {"max_log_time_ns", (getter)Appender_get_max, NULL, "the latest log time appended", NULL},
+    {"pending", (getter)Appender_get_pending, NULL, "records not yet in the chunk builder",
+     NULL},
+    {NULL, NULL, NULL, NULL, NULL},
+};
+
+static PyTypeObject AppenderType = {
+    PyVarObject_HEAD_INIT(NULL, 0)
+    .tp_name = "coordland._loop.Appender",
+    .tp_doc = "The run log's message appends, the chunk builder's bookkeeping per batch",
+    .tp_basicsize = sizeof(Appender),
+    .tp_itemsize = 0,
+    .tp_flags = Py_TPFLAGS_DEFAULT,
+    .tp_new = PyType_GenericNew,
+    .tp_init = (initproc)Appender_init,
+    .tp_dealloc = (destructor)Appender_dealloc,
+    .tp_methods = Appender_methods,
+    .tp_getset = Appender_getset,
+};
+
+/* ErrorMap(map, new_command, alpha_filter, damper, integral, kq_deg_per_dps, damper_limit_deg,
+   ki_deg_per_ft, integral_limit_deg, alpha_tau_s): ErrorMapController.step
+   (controllers/error_map.py) after its first step and off the wheels, for a controller whose
+   map is the pure callable ``map`` and which blends nothing in (_extra is the base's). The
+   gains are the Augmentation's (exact floats, checked by the caller); the flags say which
+   loops fly. .step(ctrl, obs) reads the Observation and its References, reads and writes the
+   controller's alpha_ref_deg and integral_deg, fills ctrl._tel in place with the same keys in
+   the same order, and returns new_command(elevator, tvc, None, None): the Python step's
+   operations in its order (max/min as Python's: the first argument unless the second compares
+   past it), so the same bits (of a NaN result, the payload and sign may differ: the compiler
+   may swap a sum's operands; a NaN is null in the log either way). Anything it does not take (an Observation field, a reference
+   or a stored value that is not an exact float, a map result that is not a pair of exact
+   floats) returns NotImplemented before anything is written, and the Python step runs. */
+typedef struct {
+    PyObject_HEAD
+    PyObject *map, *new_command;
+    int alpha_filter, damper, integral;
+    double kq, damper_limit, ki, integral_limit, alpha_tau;
+} ErrorMap;
+
+static PyObject *s_refs, *s_dt_s, *s_alpha_deg, *s_gamma_deg, *s_hdot_fps, *s_q_dps,
+    *s_alpha_d_deg, *s_gamma_d_deg, *s_hdot_d_fps, *s_alpha_ref_deg, *s_integral_deg,
+    *s_trim_elevator_deg, *s_tel, *t_on_ground, *t_e_alpha, *t_e_gamma, *t_e_hdot, *t_u_tvc,
+    *t_u_elev, *t_integral, *t_damper, *t_alpha_d, *t_trim;
+
+static int intern_error_map_names(void)
+{
+    struct { PyObject **slot; const char *text; } names[] = {
+        {&s_refs, "refs"}, {&s_dt_s, "dt_s"}, {&s_alpha_deg, "alpha_deg"},
+        {&s_gamma_deg, "gamma_deg"}, {&s_hdot_fps, "hdot_fps"}, {&s_q_dps, "q_dps"},
+        {&s_alpha_d_deg, "alpha_d_deg"}, {&s_gamma_d_deg, "gamma_d_deg"},
+        {&s_hdot_d_fps, "hdot_d_fps"}, {&s_alpha_ref_deg, "alpha_ref_deg"},
+        {&s_integral_deg, "integral_deg"}, {&s_trim_elevator_deg, "trim_elevator_deg"},
+        {&s_tel, "_tel"}, {&t_on_ground, "on_ground"}, {&t_e_alpha, "e_alpha_deg"},
+        {&t_e_gamma, "e_gamma_deg"}, {&t_e_hdot, "e_hdot_fps"}, {&t_u_tvc, "u_tvc_deg"},
+        {&t_u_elev, "u_elevator_deg"}, {&t_integral, "integral_deg"},
+        {&t_damper, "damper_deg"}, {&t_alpha_d, "alpha_d_deg"},
+        {&t_trim, "trim_elevator_deg"},
+    };
+    for (size_t i = 0; i < sizeof names / sizeof names[0]; i++) {
+        *names[i].slot = PyUnicode_InternFromString(names[i].text);
+        if (*names[i].slot == NULL) return -1;
+    }
+    return 0;
+}
+
+static int ErrorMap_init(ErrorMap *E, PyObject *args, PyObject *kwds)
+{
+    PyObject *map, *new_command;
+    int af, dm, ig;
+    double kq, dl, ki, il, tau;
+    if (kwds != NULL && PyDict_GET_SIZE(kwds)) {
+        PyErr_SetString(PyExc_TypeError, "ErrorMap takes positional arguments only");
+        return -1;
+    }
+    if (!PyArg_ParseTuple(args, "OOpppddddd", &map, &new_command, &af, &dm, &ig, &kq, &dl, &ki,
+                          &il, &tau))
+        return -1;
+    Py_XSETREF(E->map, Py_NewRef(map));
+    Py_XSETREF(E->new_command, Py_NewRef(new_command));
+    E->alpha_filter = af;
+    E->damper = dm;
+    E->integral = ig;
+    E->kq = kq;
+    E->damper_limit = dl;
+    E->ki = ki;
+    E->integral_limit = il;
+    E->alpha_tau = tau;
+    return 0;
+}
+
+static void ErrorMap_dealloc(ErrorMap *E)
+{
+    Py_XDECREF(E->map);
+    Py_XDECREF(E->new_command);
+    Py_TYPE(E)->tp_free((PyObject *)E);
+}
+
+/* attribute ``name`` of ``obj`` as a double, if it is an exact float; 1 taken, 0 not, -1 error */
+static int exact_float(PyObject *obj, PyObject *name, double *out, PyObject **keep)
+{
+    PyObject *v = PyObject_GetAttr(obj, name);
+    if (v == NULL) return -1;
+    if (!PyFloat_CheckExact(v)) {
+        Py_DECREF(v);
+        return 0;
+    }
+    *out = PyFloat_AS_DOUBLE(v);
+    if (keep != NULL) *keep = v;
+    else Py_DECREF(v);
+    return 1;
+}
+
+/* Python's max(-lim, min(lim, v)) on floats: min(a, b) is b if b < a else a; max(a, b) is b
+   if b > a else a */
+static inline double bound(double lim, double v)
+{
+    const double m = v < lim ? v : lim;
+    const double neg = -lim;
+    return m > neg ? m : neg;
+}
+
+static PyObject *ErrorMap_step(ErrorMap *E, PyObject *const *args, Py_ssize_t nargs)
+{
+    if (nargs != 2) {
+        PyErr_SetString(PyExc_TypeError, "step(controller, observation)");
+        return NULL;
+    }
+    PyObject *ctrl = args[0], *obs = args[1];
+    PyObject *refs = NULL, *trim = NULL, *tel = NULL, *u = NULL, *result = NULL;
+    PyObject *o_alpha_d = NULL, *o_integral = NULL, *o_damper = NULL, *o_e[3] = {NULL, NULL, NULL};
+    PyObject *o_elev = NULL, *args3[3];
+    double dt, alpha, gamma, hdot, q = 0.0, ad, gd, hd, a_ref = 0.0, integral, trim_v;
+    int taken;
+#define TAKE(obj, name, out, keep)                                                             \
+    do {                                                                                       \
+        taken = exact_float((obj), (name), (out), (keep));                                     \
+        if (taken < 0) goto done;                                                              \
+        if (taken == 0) goto not_taken;                                                        \
+    } while (0)
+    refs = PyObject_GetAttr(obs, s_refs);
+    if (refs == NULL) goto done;
+    TAKE(obs, s_dt_s, &dt, NULL);
+    TAKE(obs, s_alpha_deg, &alpha, NULL);
+    TAKE(obs, s_gamma_deg, &gamma, NULL);
+    TAKE(obs, s_hdot_fps, &hdot, NULL);
+    if (E->damper) TAKE(obs, s_q_dps, &q, NULL);
+    TAKE(refs, s_alpha_d_deg, &ad, E->alpha_filter ? NULL : &o_alpha_d);
+    TAKE(refs, s_gamma_d_deg, &gd, NULL);
+    TAKE(refs, s_hdot_d_fps, &hd, NULL);
+    TAKE(ctrl, s_trim_elevator_deg, &trim_v, &trim);
+    TAKE(ctrl, s_integral_deg, &integral, &o_integral);
+    if (E->alpha_filter) {
+        PyObject *a = PyObject_GetAttr(ctrl, s_alpha_ref_deg);
+        if (a == NULL) goto done;
+        if (a == Py_None) a_ref = ad;
+        else if (PyFloat_CheckExact(a)) a_ref = PyFloat_AS_DOUBLE(a);
+        else {
+            Py_DECREF(a);
+            goto not_taken;
+        }
+        Py_DECREF(a);
+    }
+    tel = PyObject_GetAttr(ctrl, s_tel);
+    if (tel == NULL) goto done;
+    if (!PyDict_CheckExact(tel)) goto not_taken;
+    double alpha_d = ad;
+    if (E->alpha_filter) {
+        alpha_d = a_ref + (alpha - a_ref) * dt / (E->alpha_tau + dt);
+        o_alpha_d = PyFloat_FromDouble(alpha_d);
+        if (o_alpha_d == NULL) goto done;
+    }
+    const double e[3] = {alpha - alpha_d, gamma - gd, hdot - hd};
+    for (int i = 0; i < 3; i++) {
+        o_e[i] = PyFloat_FromDouble(e[i]);
+        if (o_e[i] == NULL) goto done;
+        args3[i] = o_e[i];
+    }
+    u = PyObject_Vectorcall(E->map, args3, 3, NULL);
+    if (u == NULL) goto done;
+    if (!PyTuple_CheckExact(u) || PyTuple_GET_SIZE(u) != 2 ||
+        !PyFloat_CheckExact(PyTuple_GET_ITEM(u, 0)) || !PyFloat_CheckExact(PyTuple_GET_ITEM(u, 1)))
+        goto not_taken; /* nothing written yet: the Python step runs (the map is pure) */
+    /* from here on, the Python step's writes */
+    if (E->alpha_filter && PyObject_SetAttr(ctrl, s_alpha_ref_deg, o_alpha_d) < 0) goto done;
+    double damper = 0.0;
+    if (E->damper) damper = bound(E->damper_limit, E->kq * q);
+    o_damper = PyFloat_FromDouble(damper);
+    if (o_damper == NULL) goto done;
+    if (E->integral) {
+        integral = bound(E->integral_limit, integral + E->ki * e[2] * dt);
+        Py_SETREF(o_integral, PyFloat_FromDouble(integral));
+        if (o_integral == NULL || PyObject_SetAttr(ctrl, s_integral_deg, o_integral) < 0)
+            goto done;
+    }
+    PyObject *tvc = PyTuple_GET_ITEM(u, 0), *u1 = PyTuple_GET_ITEM(u, 1);
+    o_elev = PyFloat_FromDouble(trim_v + PyFloat_AS_DOUBLE(u1) + damper + integral);
+    if (o_elev == NULL) goto done;
+    if (PyDict_SetItem(tel, t_on_ground, Py_False) < 0 ||
+        PyDict_SetItem(tel, t_e_alpha, o_e[0]) < 0 || PyDict_SetItem(tel, t_e_gamma, o_e[1]) < 0 ||
+        PyDict_SetItem(tel, t_e_hdot, o_e[2]) < 0 || PyDict_SetItem(tel, t_u_tvc, tvc) < 0 ||
+        PyDict_SetItem(tel, t_u_elev, u1) < 0 || PyDict_SetItem(tel, t_integral, o_integral) < 0 ||
+        PyDict_SetItem(tel, t_damper, o_damper) < 0 ||
+        PyDict_SetItem(tel, t_alpha_d, o_alpha_d) < 0 || PyDict_SetItem(tel, t_trim, trim) < 0)
+        goto done;
+    PyObject *cargs[4] = {o_elev, tvc, Py_None, Py_None};
+    result = PyObject_Vectorcall(E->new_command, cargs, 4, NULL);
+    goto done;
+not_taken:
+    result = Py_NewRef(Py_NotImplemented);
+done:
+#undef TAKE
+    Py_XDECREF(refs);
+    Py_XDECREF(trim);
+    Py_XDECREF(tel);
+    Py_XDECREF(u);
+    Py_XDECREF(o_alpha_d);
+    Py_XDECREF(o_integral);
+    Py_XDECREF(o_damper);
+    Py_XDECREF(o_elev);
+    for (int i = 0; i < 3; i++) Py_XDECREF(o_e[i]);
+    return result;
+}
+
+static PyMethodDef ErrorMap_methods[] = {
+    {"step", (PyCFunction)(void (*)(void))ErrorMap_step, METH_FASTCALL,
+     "step(controller, observation) -> PitchCommand, or NotImplemented (the Python step)"},
+    {NULL, NULL, 0, NULL},
+};
+
+static PyTypeObject ErrorMapType = {
+    PyVarObject_HEAD_INIT(NULL, 0)
+    .tp_name = "coordland._loop.ErrorMap",
+    .tp_doc = "ErrorMapController.step after the first step, off the wheels",
+    .tp_basicsize = sizeof(ErrorMap),
+    .tp_itemsize = 0,
+    .tp_flags = Py_TPFLAGS_DEFAULT,
+    .tp_new = PyType_GenericNew,
+    .tp_init = (initproc)ErrorMap_init,
+    .tp_dealloc = (destructor)ErrorMap_dealloc,
+    .tp_methods = ErrorMap_methods,
+};
+
 static PyMethodDef module_methods[] = {
     {"row_dict", (PyCFunction)(void (*)(void))row_dict, METH_FASTCALL,
      "row_dict(names, kinds, values) -> RowEncoder.encode's dict of the values"},
@@ -732,8 +1414,9 @@ static struct PyModuleDef loop_module = {
 
 PyMODINIT_FUNC PyInit__loop(void)
 {
-    if (PyType_Ready(&StepType) < 0 || PyType_Ready(&ThrottleType) < 0 ||
-        PyType_Ready(&MakerType) < 0)
+    if (intern_names() < 0 || intern_error_map_names() < 0 || PyType_Ready(&StepType) < 0 || PyType_Ready(&ThrottleType) < 0 ||
+        PyType_Ready(&MakerType) < 0 || PyType_Ready(&AppenderType) < 0 ||
+        PyType_Ready(&ErrorMapType) < 0)
         return NULL;
     PyObject *mod = PyModule_Create(&loop_module);
     if (mod == NULL) return NULL;
@@ -748,7 +1431,9 @@ PyMODINIT_FUNC PyInit__loop(void)
         PyModule_AddIntConstant(mod, "K_REF_FIELD", K_REF_FIELD) < 0 ||
         PyModule_AddObjectRef(mod, "Step", (PyObject *)&StepType) < 0 ||
         PyModule_AddObjectRef(mod, "Throttle", (PyObject *)&ThrottleType) < 0 ||
-        PyModule_AddObjectRef(mod, "Maker", (PyObject *)&MakerType) < 0) {
+        PyModule_AddObjectRef(mod, "Maker", (PyObject *)&MakerType) < 0 ||
+        PyModule_AddObjectRef(mod, "Appender", (PyObject *)&AppenderType) < 0 ||
+        PyModule_AddObjectRef(mod, "ErrorMap", (PyObject *)&ErrorMapType) < 0) {
         Py_DECREF(mod);
         return NULL;
     }
