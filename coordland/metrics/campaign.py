@@ -8,6 +8,12 @@ Per controller (rows whose process finished; failed runs are listed, not scored)
 * touchdown x and y: mean, standard deviation (the dispersion), 2.5 / 97.5 percentiles;
 * touchdown spread of the team, J1 and J2 (team sums per run), peak nz airborne and in the
   first second after touchdown (named apart);
+* the touchdown timing's scatter inside a run (:func:`within_run_sd`): the pooled standard
+  deviation of each vehicle's touchdown time about its run's mean, with a bootstrap interval. The
+  spread of a run is the range of its vehicles' times, so this is the quantity the spread grows
+  with; what the vehicles of a run share (the run's wind, a common bias of the team time) cancels
+  in it. For three vehicles with independent normal errors of sd sigma the expected range is
+  1.69 sigma, and a range over 1.0 s gets likely (about one run in ten) from sigma ~ 0.3 s;
 * paired differences between controllers (same run index = same draws): mean difference and
   its bootstrap interval;
 * the AC 120-28D touchdown box extrapolated to 1e-6 (see :func:`ac120_28d`).
@@ -120,6 +126,35 @@ def _nanq(q: float) -> Callable[[np.ndarray], np.ndarray]:
     return f
 
 
+def within_run_sd(matrix: np.ndarray, rng: np.random.Generator) -> dict[str, Any]:
+    """The pooled within-run standard deviation of a runs x vehicles matrix of touchdown times
+    (NaN = no touchdown), with its bootstrap interval over runs: sqrt(sum over runs of
+    sum (t - run mean)^2 / sum over runs of (n_run - 1)), runs with fewer than two touchdowns left
+    out (the square root of a one-way analysis of variance's within-group mean square)."""
+    stat = _within_run_sd_of(matrix.shape[1])
+    value = float(stat(matrix.reshape(1, -1))[0])
+    runs = int((np.isfinite(matrix).sum(axis=1) >= 2).sum())
+    return {"sd": value, "sd_ci95": list(bootstrap_ci(matrix, stat, rng)), "runs": runs}
+
+
+def _within_run_sd_of(width: int) -> Callable[[np.ndarray], np.ndarray]:
+    """The statistic of :func:`within_run_sd` over bootstrap rows of ``runs * width`` values."""
+
+    def stat(flat: np.ndarray) -> np.ndarray:
+        m = flat.reshape(flat.shape[0], -1, width)  # (B, runs, vehicles)
+        ok = np.isfinite(m)
+        n = ok.sum(axis=2)
+        with np.errstate(all="ignore"):
+            mean = np.where(n > 0, np.nansum(m, axis=2) / np.maximum(n, 1), np.nan)
+            dev2 = np.where(ok, (m - mean[..., None]) ** 2, 0.0).sum(axis=2)
+            use = n >= 2
+            ss = np.where(use, dev2, 0.0).sum(axis=1)
+            dof = np.where(use, n - 1, 0).sum(axis=1)
+            return np.where(dof > 0, np.sqrt(ss / np.maximum(dof, 1)), np.nan)
+
+    return stat
+
+
 def describe(
     matrix: np.ndarray, rng: np.random.Generator, quantiles: tuple[int, ...] = (95, 99)
 ) -> dict[str, Any]:
@@ -186,7 +221,8 @@ def ac120_28d(x_m: np.ndarray, y_m: np.ndarray, n_flights: int) -> dict[str, Any
 
 
 def _controller_stats(rows: pd.DataFrame, runs: np.ndarray, width: int, rng: np.random.Generator,
-                      criteria: TouchdownCriteria) -> dict[str, Any]:  # fmt: skip
+                      criteria: TouchdownCriteria,
+                      timing_rng: np.random.Generator) -> dict[str, Any]:  # fmt: skip
     landed = rows["landed"].to_numpy(dtype=bool)
     n, k = len(rows), int(landed.sum())
     team = rows.groupby("run")["landed"].all()
@@ -210,6 +246,7 @@ def _controller_stats(rows: pd.DataFrame, runs: np.ndarray, width: int, rng: np.
         "touchdown_x_m": dispersion(td["touchdown_x_m"].to_numpy(dtype=float)),
         "touchdown_y_m": dispersion(td["touchdown_y_m"].to_numpy(dtype=float)),
         "touchdown_spread_s": describe(run_matrix("touchdown_spread_s"), rng, (95,)),
+        "touchdown_time_within_run_s": within_run_sd(_by_run(td, "touchdown_t_s", runs, width), timing_rng),
         "nz_peak_airborne_g": describe(_by_run(rows, "nz_peak_airborne_g", runs, width), rng, (95, 99)),
         "nz_peak_touchdown_g": describe(_by_run(td, "nz_peak_touchdown_g", runs, width), rng, (95, 99)),
         "j1_deg2s_team": describe(j["j1_deg2s"].to_numpy(dtype=float).reshape(-1, 1), rng, (95,)),
@@ -262,10 +299,13 @@ def campaign_summary(
 ) -> dict[str, Any]:
     """The summary of a campaign table (``mc_runs.parquet`` or its frame); see the module doc."""
     cols = ["run", "controller", "vehicle", "process_ok", "landed", "touched_down", "sink_rate_fps",
-            "touchdown_x_m", "touchdown_y_m", "touchdown_spread_s", "nz_peak_airborne_g",
+            "touchdown_x_m", "touchdown_y_m", "touchdown_t_s", "touchdown_spread_s", "nz_peak_airborne_g",
             "nz_peak_touchdown_g", "j1_deg2s", "j2_deg2s"]  # fmt: skip
     frame = table if isinstance(table, pd.DataFrame) else pd.read_parquet(table, columns=cols)
     rng = np.random.default_rng(np.random.SeedSequence(spec.seed, spawn_key=(2**31 - 1,)))
+    # a generator of its own for the timing statistic (added later), so the other intervals
+    # stay what they were for the same campaign
+    timing_rng = np.random.default_rng(np.random.SeedSequence(spec.seed, spawn_key=(2**31 - 2,)))
     criteria = TouchdownCriteria()
     width = max(len(vehicles), 1)
     flown = frame[frame["process_ok"].to_numpy(dtype=bool)]
@@ -274,7 +314,9 @@ def campaign_summary(
         rows = flown[flown["controller"] == c]
         runs = np.array(sorted(rows["run"].unique()))
         per[c] = (
-            _controller_stats(rows, runs, width, rng, criteria) if len(rows) else {"flights": 0}
+            _controller_stats(rows, runs, width, rng, criteria, timing_rng)
+            if len(rows)
+            else {"flights": 0}
         )
     paired: dict[str, Any] = {}
     for i, a in enumerate(spec.controllers):
@@ -321,7 +363,9 @@ def format_summary(summary: dict[str, Any]) -> str:
             f"  sink ft/s: mean {_ci(sink, 'mean')}, p95 {_ci(sink, 'p95')}, p99 {_ci(sink, 'p99')}",
             f"  touchdown x m: mean {x.get('mean', math.nan):.0f}, sd {x.get('sd', math.nan):.0f}; "
             f"y m: mean {y.get('mean', math.nan):+.2f}, sd {y.get('sd', math.nan):.2f}; "
-            f"spread s: mean {_ci(s['touchdown_spread_s'], 'mean')}",
+            f"spread s: mean {_ci(s['touchdown_spread_s'], 'mean')}, "
+            f"max {s['touchdown_spread_s'].get('max', math.nan):.2f}; touchdown time sd within a run "
+            f"{_ci(s['touchdown_time_within_run_s'], 'sd')} s",
             f"  nz peak g: airborne p95 {_ci(s['nz_peak_airborne_g'], 'p95')}, "
             f"touchdown p95 {_ci(s['nz_peak_touchdown_g'], 'p95')}",
             f"  J1 team deg2s {_ci(s['j1_deg2s_team'], 'mean', '{:.0f}')}, "

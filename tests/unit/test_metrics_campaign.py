@@ -18,6 +18,7 @@ from coordland.metrics.campaign import (
     describe,
     format_summary,
     wilson,
+    within_run_sd,
 )
 from coordland.montecarlo import CampaignSpec
 
@@ -74,6 +75,7 @@ def _table() -> pd.DataFrame:
                              "landed": bool(sink < 6.0) and not (c == "b" and run < 4 and v == "a1"),
                              "touched_down": True, "sink_rate_fps": sink, "touchdown_x_m": 400 + rng.normal(0, 30),
                              "touchdown_y_m": rng.normal(0, 0.5), "touchdown_spread_s": 0.5,
+                             "touchdown_t_s": 200.0 + run + rng.normal(0, 0.2 + 0.2 * shift),
                              "nz_peak_airborne_g": 1.2, "nz_peak_touchdown_g": 1.5, "j1_deg2s": 1000.0 + 100 * shift,
                              "j2_deg2s": 50.0})  # fmt: skip
     return pd.DataFrame(rows)
@@ -94,3 +96,40 @@ def test_summary_per_controller_and_paired_differences() -> None:
     assert s == campaign_summary(_table(), spec, ("a1", "a2", "a3"))  # reproducible
     text = format_summary(s)
     assert "95 % Wilson" in text and "paired a - b" in text
+
+
+def test_within_run_sd_is_the_anova_within_group_mean_square() -> None:
+    # scipy's one-way ANOVA gives F = MS_between / MS_within: MS_within = MS_between / F, an
+    # independent route to the pooled within-run variance
+    rng = np.random.default_rng(7)
+    m = 200.0 + rng.normal(0.0, 2.0, size=(30, 1)) + rng.normal(0.0, 0.3, size=(30, 3))
+    groups = list(m)
+    grand = m.mean()
+    msb = sum(3 * (g.mean() - grand) ** 2 for g in groups) / (len(groups) - 1)
+    f = stats.f_oneway(*groups).statistic
+    r = within_run_sd(m, np.random.default_rng(1))
+    assert r["sd"] == pytest.approx(math.sqrt(msb / f), rel=1e-12)
+    assert r["runs"] == 30 and r["sd_ci95"][0] < r["sd"] < r["sd_ci95"][1]
+    assert r["sd_ci95"][0] < 0.3 < r["sd_ci95"][1]  # the run offsets (sd 2 s) cancel
+    assert r == within_run_sd(m, np.random.default_rng(1))  # reproducible
+
+
+def test_within_run_sd_leaves_out_runs_with_fewer_than_two_touchdowns() -> None:
+    m = np.array(
+        [[1.0, 2.0, 3.0], [5.0, np.nan, np.nan], [np.nan, np.nan, np.nan], [0.0, 2.0, np.nan]]
+    )
+    r = within_run_sd(m, np.random.default_rng(0))
+    # run 0: squares 1 + 0 + 1 over 2 dof; run 3: 1 + 1 over 1 dof -> sqrt(4 / 3)
+    assert r["sd"] == pytest.approx(math.sqrt(4.0 / 3.0)) and r["runs"] == 2
+    none = within_run_sd(np.array([[1.0, np.nan], [np.nan, 2.0]]), np.random.default_rng(0))
+    assert math.isnan(none["sd"]) and none["runs"] == 0
+
+
+def test_summary_reports_the_timing_scatter_inside_a_run() -> None:
+    spec = CampaignSpec("three_ship", ("a", "b"), runs=40, seed=1)
+    s = campaign_summary(_table(), spec, ("a1", "a2", "a3"))
+    a = s["controllers"]["a"]["touchdown_time_within_run_s"]
+    b = s["controllers"]["b"]["touchdown_time_within_run_s"]
+    # the table's own sd: 0.2 s for a, 0.4 s for b, each run shifted by its index (cancels)
+    assert a["sd_ci95"][0] < 0.2 < a["sd_ci95"][1] and b["sd_ci95"][0] < 0.4 < b["sd_ci95"][1]
+    assert a["runs"] == 40 and "touchdown time sd within a run" in format_summary(s)
