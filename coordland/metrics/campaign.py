@@ -13,7 +13,7 @@ Per controller (rows whose process finished; failed runs are listed, not scored)
   spread of a run is the range of its vehicles' times, so this is the quantity the spread grows
   with; what the vehicles of a run share (the run's wind, a common bias of the team time) cancels
   in it. For three vehicles with independent normal errors of sd sigma the expected range is
-  1.69 sigma, and a range over 1.0 s gets likely (about one run in ten) from sigma ~ 0.3 s;
+  1.69 sigma, and P(range > 1.0 s) is 0.4 % at sigma = 0.22 s, 4.8 % at 0.30 s, 11 % at 0.35 s;
 * paired differences between controllers (same run index = same draws): mean difference and
   its bootstrap interval;
 * the AC 120-28D touchdown box extrapolated to 1e-6 (see :func:`ac120_28d`).
