@@ -37,7 +37,7 @@
 #include <string.h>
 #include <structmember.h>
 
-#define KERNEL_VERSION 4
+#define KERNEL_VERSION 5
 #define MAX_FIELDS 64
 
 /* kinds of a field's source */
@@ -1374,9 +1374,52 @@ static PyTypeObject ErrorMapType = {
     .tp_methods = ErrorMap_methods,
 };
 
+/* pack_index(pairs) -> bytes: the (log time, offset) pairs of a message index as consecutive
+   little-endian uint64, what struct.pack(f"<{2 * len(pairs)}Q", *[x for p in pairs for x in
+   p]) gives (ChunkWriter's chunk finalisation, coordland/log/mcap_append.py); a pair that is
+   not two ints in 0 .. 2**64 - 1 raises as struct would (struct.error there, OverflowError,
+   TypeError or ValueError here). */
+static PyObject *pack_index(PyObject *self, PyObject *arg)
+{
+    (void)self;
+    if (!PyList_Check(arg)) {
+        PyErr_SetString(PyExc_TypeError, "pack_index(list of (int, int) pairs)");
+        return NULL;
+    }
+    const Py_ssize_t n = PyList_GET_SIZE(arg);
+    PyObject *out = PyBytes_FromStringAndSize(NULL, 16 * n);
+    if (out == NULL) return NULL;
+    unsigned char *w = (unsigned char *)PyBytes_AS_STRING(out);
+    for (Py_ssize_t i = 0; i < n; i++) {
+        PyObject *p = PyList_GET_ITEM(arg, i);
+        if (!PyTuple_Check(p) || PyTuple_GET_SIZE(p) != 2) {
+            Py_DECREF(out);
+            PyErr_SetString(PyExc_ValueError, "pack_index: every entry is a (log time, offset) pair");
+            return NULL;
+        }
+        for (int k = 0; k < 2; k++) {
+            PyObject *v = PyTuple_GET_ITEM(p, k);
+            if (!PyLong_Check(v)) {
+                Py_DECREF(out);
+                PyErr_SetString(PyExc_TypeError, "pack_index: an entry is not an int");
+                return NULL;
+            }
+            const unsigned long long x = PyLong_AsUnsignedLongLong(v);
+            if (x == (unsigned long long)-1 && PyErr_Occurred()) {
+                Py_DECREF(out);
+                return NULL;
+            }
+            for (int b = 0; b < 8; b++) *w++ = (unsigned char)(x >> (8 * b));
+        }
+    }
+    return out;
+}
+
 static PyMethodDef module_methods[] = {
     {"row_dict", (PyCFunction)(void (*)(void))row_dict, METH_FASTCALL,
      "row_dict(names, kinds, values) -> RowEncoder.encode's dict of the values"},
+    {"pack_index", (PyCFunction)pack_index, METH_O,
+     "pack_index(pairs) -> bytes: a message index's pairs as little-endian uint64"},
     {"step_fdms", (PyCFunction)(void (*)(void))step_fdms, METH_FASTCALL,
      "step_fdms(runs, wows, watch, alive, pos, end) -> None or (pos, kind) at an event"},
     {NULL, NULL, 0, NULL},

@@ -115,11 +115,23 @@ class ChunkWriter(Writer):
                 pairs = message_index.records
                 n = 16 * len(pairs)
                 buffer.write(_INDEX_HEADER.pack(Opcode.MESSAGE_INDEX, 6 + n, channel_id, n))
-                buffer.write(struct.pack(f"<{2 * len(pairs)}Q", *[x for p in pairs for x in p]))
+                buffer.write(_pack_index(pairs))
         index.message_index_length = records.count
         flush()
         self._Writer__chunk_indices.append(index)  # type: ignore[attr-defined]
         builder.reset()
+
+
+def _pack_index_python(pairs: list[tuple[int, int]]) -> bytes:
+    """A message index's (log time, offset) pairs as little-endian uint64 (the reference of
+    coordland/_loop.c's pack_index)."""
+    return struct.pack(f"<{2 * len(pairs)}Q", *[x for p in pairs for x in p])
+
+
+#: coordland/_loop.c's pack_index where it is built (the same bytes), else the Python form
+_pack_index: Callable[[list[tuple[int, int]]], bytes] = (
+    _pack_index_python if _loop_module is None else _loop_module.pack_index
+)
 
 
 def chunk_writer_supported() -> bool:

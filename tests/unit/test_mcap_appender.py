@@ -211,3 +211,19 @@ def test_the_row_bytes_are_orjson_of_the_row_dict() -> None:
     assert enc.encode([1.5, 0, 3.0, "x"]) == orjson.dumps(
         {"t_s": 1.5, "ok": False, "n": 3, "s": "x"}
     )
+
+
+@needs_kernel
+def test_pack_index_is_the_struct_form() -> None:
+    rng = random.Random(5)
+    for n in (0, 1, 2, 7, 1000):
+        pairs = [(rng.randrange(2**64), rng.randrange(2**64)) for _ in range(n)]
+        assert mcap_append._pack_index(pairs) == mcap_append._pack_index_python(pairs)
+    assert mcap_append._pack_index([(0, 2**64 - 1)]) == b"\0" * 8 + b"\xff" * 8
+    for bad in ([(-1, 0)], [(0, 2**64)]):
+        with pytest.raises(OverflowError):
+            mcap_append._pack_index(bad)
+    with pytest.raises(TypeError):
+        mcap_append._pack_index([(1.0, 2)])
+    with pytest.raises(ValueError):
+        mcap_append._pack_index([(1, 2, 3)])
