@@ -152,6 +152,7 @@ SMC_RANGES: dict[str, tuple[float, float, str]] = {
     "speed_epsilon_fps2": (1e-6, 32.2, "an along-path acceleration, at most 1 g"),
     "drag_tau_s": (1e-3, 600.0, "a filter time constant"),
     "flare_hdot_gain": (1.0, 10.0, "the flare's speed-up of the ḣ surface: 1 (none) to 10"),
+    "flare_gamma_gain": (1.0, 10.0, "the flare's speed-up of the γ surface: 1 (none) to 10"),
     "sigma_max_ft": (1e-6, 10000.0, "an anti-windup limit: > 0 (a negative one crashed all three)"),
 }
 

@@ -70,6 +70,9 @@ _STATE = (
 )  # fmt: skip
 
 
+_BOOL_FIELDS = ("flare_retard", "flare_gamma_direct")
+
+
 @dataclass(frozen=True, slots=True)
 class SmcParams:
     """λ (1/s), δ (boundary layer) and ε (reaching gain) of each surface (paper section 3.4),
@@ -96,6 +99,13 @@ class SmcParams:
     #: this much faster while the flare law's ḣ_d falls to the touchdown sink). 1: no change.
     flare_hdot_gain: float = 2.0
     flare_retard: bool = True
+    #: In the flare, the γ command straight from the flare law's ḣ command instead of the ḣ
+    #: surface's integrated vertical acceleration: γ_c = asin(ḣ_d / V), γ̇_c = ḧ_d / (V cos γ)
+    #: (ḧ_d the filtered rate of ḣ_d), γ̈_c = 0, and the γ surface's λ_γ and ε_γ times
+    #: ``flare_gamma_gain``. A departure from Eq. 18's cascade in the flare only (off: the
+    #: cascade as everywhere else; docs/controllers.md, "The SMC's flare loop").
+    flare_gamma_direct: bool = False
+    flare_gamma_gain: float = 2.0
 
     NINE: ClassVar[tuple[str, ...]] = (
         "lambda_gamma_per_s", "lambda_alpha_per_s", "lambda_hdot_per_s",
@@ -106,10 +116,10 @@ class SmcParams:
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
-            if f.name == "flare_retard":
+            if f.name in _BOOL_FIELDS:
                 if not isinstance(value, bool):
                     raise InputError(
-                        f"sliding-mode parameter flare_retard must be true or false, got {value!r}"
+                        f"sliding-mode parameter {f.name} must be true or false, got {value!r}"
                     )
                 continue
             if (
@@ -171,6 +181,7 @@ class SlidingModeController:
         self._tel: dict[str, float | bool] = {}
         self._kernel: Any = None
         self._in_kernel = False  # the state is the kernel's (else these attributes')
+        self._gamma_direct = params.flare_gamma_direct
 
     def reset(self, model: VehicleModel, seed: int) -> None:
         self.m = model
@@ -196,6 +207,9 @@ class SlidingModeController:
         self._tel = {}
         self._kernel = self._make_kernel()
         self._in_kernel = False
+        # the compiled step is the cascade: with the flare option on, the flare's steps fly the
+        # Python step (the state moves between the two as for any input the kernel declines)
+        self._gamma_direct = self.p.flare_gamma_direct
 
     def _make_kernel(self) -> Any:
         """The compiled step (controllers/smc/_smc.c) for this run's parameters and model, or
@@ -222,7 +236,7 @@ class SlidingModeController:
             self._tel = {**self._tel, "on_ground": True}
             return PitchCommand(None, None)
         kernel = self._kernel
-        if kernel is not None and self._b_checked:
+        if kernel is not None and self._b_checked and not (obs.refs.flare and self._gamma_direct):
             # the compiled form of the unchecked branch below, the same bits
             # (tests/unit/test_smc_kernel.py); None where that branch would not be taken
             if not self._in_kernel:
@@ -284,17 +298,26 @@ class SlidingModeController:
             gamma_c = math.copysign(p.gamma_max_abs_deg, gamma_c)
             gamma_c_dot = gamma_c_ddot = 0.0
         self.gamma_c_deg = gamma_c
+        lam_g, eps_g = p.lambda_gamma_per_s, p.epsilon_gamma_dps2
+        if flare and p.flare_gamma_direct:  # the flare's γ command from ḣ_d (see SmcParams)
+            gamma_c = math.degrees(math.asin(max(-1.0, min(1.0, hdot_d / vt))))
+            gamma_c_dot = math.degrees(self._rate_hdot_d / (vt * cos_g))
+            gamma_c_ddot = 0.0
+            self.gamma_c_deg = gamma_c
+            self.hddot_c_fps2 = hddot_c = self._rate_hdot_d
+            lam_g *= p.flare_gamma_gain
+            eps_g *= p.flare_gamma_gain
         # 2. γ surface -> α command
         gamma_dot = self._rate_gamma
         de_g = gamma_dot - gamma_c_dot
-        s_g = de_g + p.lambda_gamma_per_s * (gamma - gamma_c)
+        s_g = de_g + lam_g * (gamma - gamma_c)
         qbar = max(obs.qbar_psf, 1.0)
         area = m.wing_area_ft2
         z_alpha = qbar * area * self._cl_alpha / (m.mass_slug * vt)  # 1/s
         alpha_c_dot = (
             gamma_c_ddot
-            - p.lambda_gamma_per_s * de_g
-            - p.epsilon_gamma_dps2 * math.tanh(s_g / p.delta_gamma_dps)
+            - lam_g * de_g
+            - eps_g * math.tanh(s_g / p.delta_gamma_dps)
         ) / z_alpha
         alpha = obs.alpha_deg
         if self.alpha_c_deg is None:

@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 import xml.etree.ElementTree as ET
 
+import numpy as np
 import pytest
 
 from coordland.controllers.check import check_controller
@@ -98,3 +99,35 @@ def test_mimetic_network_takes_over_from_the_teacher(tmp_path, readers_agree) ->
         late = tel[in_command]
         assert (late["nn_error_frac"] < 0.04).all()  # under the 2x hand-back factor
     readers_agree(path)  # the compiled reader's tables are the Python reader's (issue 11)
+
+
+def test_smc_flare_loop_option_lands_the_team_in_calm_air(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """The SMC's optional flare loop (``flare_gamma_direct``, docs/controllers.md): the default
+    scenario in calm air, every vehicle inside the touchdown criteria, and the flare's γ command
+    in the log is asin(ḣ_cmd / V) of the same rows (the option acted)."""
+    import json
+
+    from coordland.controllers.smc.controller import DEFAULT_PARAMS
+    from coordland.log.reader import read_topic
+    from coordland.metrics import metrics_from_file
+    from coordland.runner import RunOptions, run_scenario
+
+    data = json.loads(DEFAULT_PARAMS.read_text(encoding="utf-8"))
+    params = tmp_path / "smc_flare_gamma.json"
+    params.write_text(json.dumps({**data, "flare_gamma_direct": True}), encoding="utf-8")
+    sc = load_scenario(resolve_scenario_path(None, SCRIPTS), SCRIPTS)
+    make = controller_factory("smc", ControllerOptions(params=params))
+    path = tmp_path / "smc_fg.mcap"
+    run_scenario(sc, make, "smc", RunOptions(path))
+    m = metrics_from_file(path)
+    assert all(v.landed for v in m.vehicles.values()), {
+        k: v.touchdown for k, v in m.vehicles.items()
+    }
+    tel = read_topic(path, "/a1/controller").set_index("t_s")
+    state = read_topic(path, "/a1/state").set_index("t_s")
+    rows = state[(state["flare"] > 0.5) & (state["wow"] < 0.5)].index.intersection(tel.index)
+    assert len(rows) > 40  # about 5 s of flare at 40 Hz
+    s = state.loc[rows]
+    want = np.degrees(np.arcsin(np.clip(s["hdot_cmd_fps"] / s["vt_fps"].clip(lower=50.0), -1, 1)))
+    got = tel.loc[rows, "gamma_c_deg"].to_numpy(dtype=float)
+    assert np.abs(got - want.to_numpy()).max() < 1e-9

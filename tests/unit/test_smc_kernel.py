@@ -11,8 +11,10 @@ parameters, including switches between the paths in the middle of a run.
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 import struct
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -131,3 +133,65 @@ def test_state_round_trip() -> None:
     assert kernel.state() == state
     with pytest.raises(TypeError):
         kernel.set_state(state[:-1])
+
+
+# -- the optional flare loop (flare_gamma_direct) -------------------------------------------
+# In the flare the γ command comes straight from the flare law's ḣ command, γ_c = asin(ḣ_d / V),
+# and the γ surface runs flare_gamma_gain times faster; everywhere else, and with the option
+# off, the cascade of Eq. 18 flies unchanged (docs/controllers.md, "The SMC's flare loop").
+# Found in the fifth session's turbulence campaigns: the cascade's ḣ surface integrates a
+# vertical acceleration into γ_c, and its height error in the flare's last seconds reached
+# ±1-2 ft. The compiled step is the cascade, so it hands the flare to the Python step.
+
+BASE = load_smc_params(DEFAULT_PARAMS)
+ON = dataclasses.replace(BASE, flare_gamma_direct=True)
+
+
+def test_off_by_default_and_a_switch_in_the_parameter_file(tmp_path: Path) -> None:
+    assert BASE.flare_gamma_direct is False and BASE.flare_gamma_gain == 2.0
+    data = json.loads(DEFAULT_PARAMS.read_text(encoding="utf-8"))
+    path = tmp_path / "p.json"
+    path.write_text(json.dumps({**data, "flare_gamma_direct": True}), encoding="utf-8")
+    assert load_smc_params(path).flare_gamma_direct is True
+    path.write_text(json.dumps({**data, "flare_gamma_direct": "yes"}), encoding="utf-8")
+    with pytest.raises(InputError, match="flare_gamma_direct must be true or false"):
+        load_smc_params(path)
+    with pytest.raises(InputError, match="flare_gamma_gain must be > 0"):
+        SmcParams(**{**dataclasses.asdict(BASE), "flare_gamma_gain": 0.0})
+
+
+def test_the_flare_flies_the_gamma_command_from_hdot_cmd() -> None:
+    seq = _observations(3)
+    flare = [k for k, o in enumerate(seq) if o.refs.flare and not o.wow]
+    assert len(flare) > 5, "the check sequence has a flare"
+    ctrl = SlidingModeController(ON)
+    ctrl.reset(MODEL, 2)
+    checked = 0
+    for k, obs in enumerate(seq):
+        ctrl.step(obs)
+        tel = ctrl.telemetry()
+        if k in flare and k > 0 and tel is not None:
+            vt = max(obs.vt_fps, 50.0)
+            want = math.degrees(math.asin(max(-1.0, min(1.0, obs.refs.hdot_d_fps / vt))))
+            assert tel["gamma_c_deg"] == pytest.approx(want, abs=1e-12)
+            checked += 1
+    assert checked > 5
+
+
+def test_outside_the_flare_the_option_changes_nothing() -> None:
+    seq = _observations(4)
+    first = next(k for k, o in enumerate(seq) if o.refs.flare)
+    off, _ = _fly(BASE, seq[:first], compiled=False)
+    on, _ = _fly(ON, seq[:first], compiled=False)
+    assert on == off  # the same bits up to the first flare step
+    off_all, _ = _fly(BASE, seq, compiled=False)
+    on_all, _ = _fly(ON, seq, compiled=False)
+    assert on_all != off_all  # and it does act in the flare
+
+
+@pytest.mark.parametrize("seed", [1, 6])
+def test_the_compiled_cascade_hands_the_flare_to_the_python_step(seed: int) -> None:
+    seq = _observations(seed)
+    python, _ = _fly(ON, seq, compiled=False)
+    compiled, used = _fly(ON, seq, compiled=True)
+    assert used > 100 and compiled == python  # kernel outside the flare, the same bits
