@@ -315,9 +315,7 @@ class SlidingModeController:
         area = m.wing_area_ft2
         z_alpha = qbar * area * self._cl_alpha / (m.mass_slug * vt)  # 1/s
         alpha_c_dot = (
-            gamma_c_ddot
-            - lam_g * de_g
-            - eps_g * math.tanh(s_g / p.delta_gamma_dps)
+            gamma_c_ddot - lam_g * de_g - eps_g * math.tanh(s_g / p.delta_gamma_dps)
         ) / z_alpha
         alpha = obs.alpha_deg
         if self.alpha_c_deg is None:
