@@ -68,7 +68,11 @@ class CoordinationConfig:
     time_offsets_s: dict[str, float] = field(default_factory=dict)  # in-trail slots
     #: "coordinated": the team's touchdown time, coordland.flare; "own": systems/autoland.xml's
     flare: str = "coordinated"
-    flare_sink_td_fps: float = 2.0  # touchdown sink of the coordinated profile (|c|)
+    #: touchdown sink of the coordinated profile (|c|). 2.5 ft/s since 2026-12-16 (was 2.0):
+    #: in `coordland mc --runs 10 --wind-max-kts 15 --turbulence 3` the fuzzy controller met
+    #: issue 8's landing and 1.0 s spread criteria in 7 of 7 seeds (2 of 7 at 2.0), the R-MNC in
+    #: 5 of 5 (1 of 5), largest sink 5.93 ft/s; docs/controllers.md, "Fifth session"
+    flare_sink_td_fps: float = 2.5
     flare_k_h_per_s: float = 0.5  # height error -> sink-rate correction in the flare
     flare_max_sink_fps: float = 3.0  # catch-up sink bound at the ground (grows by h/tau above)
     flare_lead_s: float = 1.0  # the profile's rate this far ahead (the controllers' lag)

@@ -102,7 +102,7 @@ def test_mimetic_network_takes_over_from_the_teacher(tmp_path, readers_agree) ->
 
 
 def test_smc_flare_loop_option_lands_the_team_in_calm_air(tmp_path) -> None:  # type: ignore[no-untyped-def]
-    """The SMC's optional flare loop (``flare_gamma_direct``, docs/controllers.md): the default
+    """The SMC's flare loop (``flare_gamma_direct``, on in the shipped file; docs/controllers.md): the default
     scenario in calm air, every vehicle inside the touchdown criteria, and the flare's γ command
     in the log is asin(ḣ_cmd / V) of the same rows (the option acted)."""
     import json

@@ -97,6 +97,7 @@ def test_this_build_has_the_compiled_kernel() -> None:
 def test_kernel_flies_the_python_step_bit_for_bit(seed: int) -> None:
     rng = np.random.default_rng(seed)
     params = load_smc_params(DEFAULT_PARAMS) if seed == 1 else _random_params(rng)
+    params = dataclasses.replace(params, flare_gamma_direct=False)  # the kernel is the cascade
     obs_seq = _observations(seed)
     python, none = _fly(params, obs_seq, compiled=False)
     compiled, used = _fly(params, obs_seq, compiled=True)
@@ -143,14 +144,20 @@ def test_state_round_trip() -> None:
 # vertical acceleration into γ_c, and its height error in the flare's last seconds reached
 # ±1-2 ft. The compiled step is the cascade, so it hands the flare to the Python step.
 
-BASE = load_smc_params(DEFAULT_PARAMS)
+SHIPPED = load_smc_params(DEFAULT_PARAMS)
+BASE = dataclasses.replace(SHIPPED, flare_gamma_direct=False)  # the cascade in the flare too
 ON = dataclasses.replace(BASE, flare_gamma_direct=True)
 
 
 def test_off_by_default_and_a_switch_in_the_parameter_file(tmp_path: Path) -> None:
-    assert BASE.flare_gamma_direct is False and BASE.flare_gamma_gain == 2.0
+    # off in the dataclass (a file without the key flies the cascade), on in the shipped file
+    assert SmcParams.__dataclass_fields__["flare_gamma_direct"].default is False
+    assert SHIPPED.flare_gamma_direct is True and SHIPPED.flare_gamma_gain == 2.0
     data = json.loads(DEFAULT_PARAMS.read_text(encoding="utf-8"))
+    data.pop("flare_gamma_direct")
     path = tmp_path / "p.json"
+    path.write_text(json.dumps(data), encoding="utf-8")
+    assert load_smc_params(path).flare_gamma_direct is False
     path.write_text(json.dumps({**data, "flare_gamma_direct": True}), encoding="utf-8")
     assert load_smc_params(path).flare_gamma_direct is True
     path.write_text(json.dumps({**data, "flare_gamma_direct": "yes"}), encoding="utf-8")
