@@ -16,7 +16,7 @@ from typing import ClassVar, Protocol, runtime_checkable
 from coordland.controllers import compiled
 from coordland.model import VehicleModel
 
-_loop_module, _loop_problem = compiled.load("coordland._loop", compiled.LOOP_KERNEL_VERSION)
+_loop_module, _loop_problem = compiled.load_loop()
 
 
 @dataclass(slots=True)

@@ -37,6 +37,12 @@ def load(module: str, version: int) -> tuple[Any, str]:
     return mod, ""
 
 
+def load_loop() -> tuple[Any, str]:
+    """:func:`load` of ``coordland._loop`` at :data:`LOOP_KERNEL_VERSION`: the one place that
+    names the loop kernel for its five users (importlib caches the module)."""
+    return load("coordland._loop", LOOP_KERNEL_VERSION)
+
+
 def warn_fallback(
     what: str,
     problem: str,

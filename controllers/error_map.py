@@ -41,7 +41,7 @@ from coordland.controllers.base import Observation, PitchCommand, new_command
 from coordland.errors import InputError
 from coordland.model import VehicleModel
 
-_loop_module, _loop_problem = compiled.load("coordland._loop", compiled.LOOP_KERNEL_VERSION)
+_loop_module, _loop_problem = compiled.load_loop()
 
 LIMIT_DEG = 20.0  # paper Table 2
 #: The named augmentations, in the order they are applied and logged.

@@ -34,8 +34,6 @@ from coordland.controllers.allocation.effectiveness import (
     pitch_effectiveness_pair,
 )
 from coordland.controllers.base import Controller, Observation, PitchCommand, References
-from coordland.controllers.base import _loop_module as base_loop_module
-from coordland.controllers.base import _loop_problem as base_loop_problem
 from coordland.coordination import Coordinator, FlareTarget, Guidance
 from coordland.errors import InputError
 from coordland.flare import flare_command
@@ -195,8 +193,8 @@ def state_values(
     )  # fmt: skip
 
 
-#: coordland/_loop.c, as controllers/base.py loads it (LOOP_KERNEL_VERSION there)
-_loop_module, _loop_problem = base_loop_module, base_loop_problem
+#: coordland/_loop.c (controllers/compiled.py LOOP_KERNEL_VERSION)
+_loop_module, _loop_problem = compiled.load_loop()
 
 
 def loop_step(vehicle: V.Vehicle, env: dict[str, float], dt_s: float) -> Any:

@@ -181,6 +181,8 @@ class SlidingModeController:
         self._tel: dict[str, float | bool] = {}
         self._kernel: Any = None
         self._in_kernel = False  # the state is the kernel's (else these attributes')
+        # the compiled step is the cascade: with the flare loop on, the flare's steps fly the
+        # Python step (the state moves between the two as for any input the kernel declines)
         self._gamma_direct = params.flare_gamma_direct
 
     def reset(self, model: VehicleModel, seed: int) -> None:
@@ -207,9 +209,6 @@ class SlidingModeController:
         self._tel = {}
         self._kernel = self._make_kernel()
         self._in_kernel = False
-        # the compiled step is the cascade: with the flare option on, the flare's steps fly the
-        # Python step (the state moves between the two as for any input the kernel declines)
-        self._gamma_direct = self.p.flare_gamma_direct
 
     def _make_kernel(self) -> Any:
         """The compiled step (controllers/smc/_smc.c) for this run's parameters and model, or
@@ -236,7 +235,7 @@ class SlidingModeController:
             self._tel = {**self._tel, "on_ground": True}
             return PitchCommand(None, None)
         kernel = self._kernel
-        if kernel is not None and self._b_checked and not (obs.refs.flare and self._gamma_direct):
+        if kernel is not None and self._b_checked and not (self._gamma_direct and obs.refs.flare):
             # the compiled form of the unchecked branch below, the same bits
             # (tests/unit/test_smc_kernel.py); None where that branch would not be taken
             if not self._in_kernel:

@@ -41,7 +41,7 @@ if TYPE_CHECKING:
 
     from coordland.log.writer import RowEncoder
 
-_loop_module, _loop_problem = compiled.load("coordland._loop", compiled.LOOP_KERNEL_VERSION)
+_loop_module, _loop_problem = compiled.load_loop()
 
 #: zstd level of the run log's chunks. Level 1 against mcap's level 3 (``zstandard.compress``), on
 #: a 1 MiB chunk of a real baseline mission's messages (one-off measurement, 2026-12-16, best of

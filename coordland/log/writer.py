@@ -103,7 +103,7 @@ def _finite_or_none(obj: Any) -> Any:
     return obj
 
 
-_loop_module, _loop_problem = compiled.load("coordland._loop", compiled.LOOP_KERNEL_VERSION)
+_loop_module, _loop_problem = compiled.load_loop()
 
 
 class RowEncoder:
