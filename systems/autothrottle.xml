@@ -14,7 +14,16 @@
     JSBSim trim) is the feed-forward, so an engagement after a trim is bumpless.
     Anti-windup: the integrator holds while the sum is beyond [0, 1] in the direction of
     e_v, and resets to zero while disengaged.
-    Retard: in the flare (ap/flare-active) and after touchdown the target is idle (0).
+    Retard: after touchdown the target is idle (0); in the flare only below
+    ap/autothrottle/retard-height-ft of gear height, 0 by default, so the speed hold flies the
+    flare and thrust is cut at touchdown. The thrust-vectoring nozzle is a pitch effector only
+    while there is thrust: with the retard at 30 ft (until 2026-12-16) the thrust fell to idle
+    (about 1000 to 130 lbf) at flare entry and the nozzle's share of the pitch authority went
+    with it, exactly when the flare needs it. Measured (docs/controllers.md, "Sixth session"):
+    the fuzzy map alone (augmentation none) in calm air sinks 2.06-2.12 ft/s at touchdown with
+    the speed hold in the flare against 5.22 with the 30 ft retard; in ten-run Monte Carlo
+    campaigns (wind up to 15 kt, Milspec severity 3) the fuzzy controller's touchdown sinks mean 3.32-3.54
+    against 3.59-3.68 ft/s. A larger value restores a retard in the flare.
   The throttle then passes a 0.5 /s rate limiter (the engine adds its own spool lag).
   Disengaged: each throttle follows its own fcs/throttle-cmd-norm[i] (through the limiter).
   External (ap/throttle-mode = 1): a controller that commands the engines itself (the
@@ -27,7 +36,7 @@
   <property value="115.0"> ap/speed-cmd-kts </property>
   <property value="0.05"> ap/autothrottle/kp-per-kt </property>
   <property value="0.01"> ap/autothrottle/ki-per-kt-s </property>
-  <property value="30.0"> ap/autothrottle/retard-height-ft </property>
+  <property value="0.0"> ap/autothrottle/retard-height-ft </property>
   <property value="0"> ap/throttle-mode </property>
   <property value="0"> fcs/ext/throttle-cmd-norm </property>
 

@@ -94,10 +94,14 @@ class SmcParams:
     speed_delta_kts: float = 3.0  # boundary layer of the speed surface
     speed_epsilon_fps2: float = 1.0  # reaching gain of the speed surface (along-path accel.)
     drag_tau_s: float = 5.0  # low-pass of the thrust-for-zero-acceleration estimate F_0
-    #: In the flare (refs.flare): F = 0, idle, as the autothrottle retards for every other
-    #: controller, and the ḣ surface's λ_ḣ and ε_ḣ scaled by this factor (both of its poles
-    #: this much faster while the flare law's ḣ_d falls to the touchdown sink). 1: no change.
+    #: In the flare (refs.flare) the ḣ surface's λ_ḣ and ε_ḣ scaled by this factor (both of
+    #: its poles this much faster while the flare law's ḣ_d falls to the touchdown sink).
+    #: 1: no change.
     flare_hdot_gain: float = 2.0
+    #: In the flare: F = 0, idle (a flare retard). Off in the shipped
+    #: controllers/data/smc_default.json since 2026-12-16: the speed surface keeps F through the
+    #: flare, as systems/autothrottle.xml's speed hold now does for every other controller (the
+    #: nozzle is a pitch effector only while there is thrust; docs/controllers.md).
     flare_retard: bool = True
     #: In the flare, the γ command straight from the flare law's ḣ command instead of the ḣ
     #: surface's integrated vertical acceleration: γ_c = asin(ḣ_d / V), γ̇_c = ḧ_d / (V cos γ)
