@@ -27,6 +27,7 @@ setup(
         kernel("coordland.controllers.allocation._wls", "controllers/allocation/_wls.c"),
         kernel("coordland.controllers.smc._smc", "controllers/smc/_smc.c"),
         kernel("coordland.controllers.rmnc._rough", "controllers/rmnc/_rough.c"),
+        kernel("coordland.log._calls", "coordland/log/_calls.c"),
         kernel("coordland.log._logread", "coordland/log/_logread.c", ("coordland/log/_pow5.h",)),
     ]
 )

@@ -3,10 +3,15 @@
 ``BackgroundLogWriter`` has the per-message API of :class:`coordland.log.writer.RunLogWriter`
 (``state``, ``command``, ``touchdown``, ``fix``, ``pose``, ``scene``, ``event``, ``message``,
 ``message_encoded``, ``message_row``, ``close``, ``abort``, context manager). It forks a child that builds the
-real ``RunLogWriter`` and replays the calls, in order, from batches the parent pickles down a
-pipe: the parent's cost per message is appending one tuple to a list (about 0.2 µs, against
-about 6 µs to encode, append and compress it), and the file is the same byte for byte, because
-the same writer makes the same calls.
+real ``RunLogWriter`` and replays the calls, in order, from batches the parent sends down a
+pipe, and the file is the same byte for byte, because the same writer makes the same calls.
+
+A batch is written one of two ways, and the child reads either. Where ``coordland/log/_calls.c``
+is built, each call is serialised at once into one buffer by its ``CallQueue`` (the per-message
+methods above are the queue's own, bound on the instance: no Python frame, tuple or pickle per
+call) and the child's ``Replayer`` decodes it into the same values, type for type, and calls
+the writer's methods. Otherwise (and with ``COMPILED_CALLS`` false) the methods of the class
+append one tuple per call to a list that is pickled per batch: the reference path.
 
 Semantics, compared with the in-process writer:
 
@@ -33,6 +38,7 @@ import select
 import signal
 import struct
 import sys
+import weakref
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from types import TracebackType
@@ -43,6 +49,7 @@ try:
 except ImportError:  # not on Windows (which has no os.fork either)
     fcntl = None  # type: ignore[assignment]
 
+from coordland.controllers import compiled
 from coordland.errors import InputError
 from coordland.log import lock
 from coordland.log.writer import RowEncoder, RunLogWriter, RunwayDrawing, close_or_abort
@@ -51,10 +58,32 @@ __all__ = ["BackgroundLogWriter", "LogWriter", "open_run_log"]
 
 #: Calls kept in the parent before a batch is sent (also sent at every flush point).
 BATCH_CALLS = 1024
-#: Pipe buffer asked for, so a batch (about 0.3 MB of pickled calls) fits without waiting.
+#: Pipe buffer asked for, so a batch (about 0.2 MB of calls) fits without waiting.
 PIPE_BYTES = 1 << 20
+#: Frames the pipe cannot take at once are kept in the parent (the pipe is non-blocking) and
+#: sent before the next one, so the loop does not wait for the writer's process; past this
+#: many bytes kept, the parent waits until the pipe takes them.
+BACKLOG_BYTES = 64 << 20
+#: False: blocking writes (the parent waits whenever the pipe is full).
+NONBLOCKING = True
 _LENGTH = struct.Struct("<Q")
+#: Set in a frame's length word: the frame is a CallQueue batch, not a pickle.
+_ENCODED = 1 << 63
 _IN_PROCESS_ENV = "COORDLAND_LOG_IN_PROCESS"
+#: coordland/log/_calls.c's KERNEL_VERSION that this module speaks.
+CALLS_KERNEL_VERSION = 1
+_calls_module, _calls_problem = compiled.load("coordland.log._calls", CALLS_KERNEL_VERSION)
+if _calls_module is not None and tuple(_calls_module.METHODS) != (
+    "state", "command", "touchdown", "fix", "pose", "scene", "event", "message",
+    "message_encoded", "message_row",
+):  # fmt: skip
+    _calls_module, _calls_problem = None, "a build with other opcodes"
+#: Queue the calls through the compiled CallQueue where it is built (False: the pickled
+#: tuples, the reference path; the same file either way).
+COMPILED_CALLS = _calls_module is not None
+#: The per-message methods, in the CallQueue's opcode order.
+METHODS = ("state", "command", "touchdown", "fix", "pose", "scene", "event", "message",
+           "message_encoded", "message_row")  # fmt: skip
 
 
 def open_run_log(path: Path, **kwargs: Any) -> LogWriter:
@@ -101,12 +130,41 @@ def _send(fd: int, obj: object) -> None:
     _write_all(fd, _LENGTH.pack(len(data)) + data)
 
 
+def _encoded_frame(data: bytes) -> bytes:
+    return _LENGTH.pack(len(data) | _ENCODED) + data
+
+
+def _frame(obj: object) -> bytes:
+    data = pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)
+    return _LENGTH.pack(len(data)) + data
+
+
 def _receive(fd: int) -> Any:
+    """The next frame: a pickled object, or ("encoded", bytes) for a CallQueue batch."""
     head = _read_exact(fd, _LENGTH.size)
     if head is None:
         return None
-    body = _read_exact(fd, _LENGTH.unpack(head)[0])
-    return None if body is None else pickle.loads(body)
+    n = _LENGTH.unpack(head)[0]
+    body = _read_exact(fd, n & ~_ENCODED)
+    if body is None:
+        return None
+    return ("encoded", body) if n & _ENCODED else pickle.loads(body)
+
+
+def _dumps(obj: object) -> bytes:
+    return pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)
+
+
+def _due_callback(writer: BackgroundLogWriter) -> Any:
+    """``writer._due`` through a weak reference (the queue holds it; no cycle)."""
+    ref = weakref.ref(writer)
+
+    def due(t_s: float) -> None:
+        w = ref()
+        if w is not None:
+            w._due(t_s)
+
+    return due
 
 
 class BackgroundLogWriter:
@@ -129,6 +187,20 @@ class BackgroundLogWriter:
         self._calls: list[tuple[Any, ...]] = []
         self._add = self._calls.append
         self._status = "open"
+        #: the compiled queue (coordland/log/_calls.c), or None: the pickled tuples
+        self._queue_c: Any = None
+        if COMPILED_CALLS:
+            q = _calls_module.CallQueue(
+                BATCH_CALLS, self._next_send_s, _due_callback(self), RowEncoder, _dumps
+            )
+            self._queue_c = q
+            for name in METHODS:  # the queue's own methods: no Python frame per call
+                setattr(self, name, getattr(q, name))
+        elif _calls_module is None:
+            compiled.warn_fallback(
+                "log call queue", _calls_problem, "about 2 us a logged call",
+                "the calls are pickled instead (the same file",
+            )  # fmt: skip
         cmd_r, cmd_w = os.pipe()
         rep_r, rep_w = os.pipe()
         _widen(cmd_w)
@@ -149,6 +221,11 @@ class BackgroundLogWriter:
         self._pid = pid
         self._cmd = cmd_w
         self._rep = rep_r
+        #: frames (or their rest) the pipe has not taken yet, oldest first
+        self._backlog: list[memoryview] = []
+        self._backlog_bytes = 0
+        if NONBLOCKING:
+            os.set_blocking(cmd_w, False)
         reply = _receive(self._rep)
         if reply != ("ready",):
             self._reap()
@@ -165,17 +242,27 @@ class BackgroundLogWriter:
         """A call was queued at ``t_s`` at or past the next flush point, or the batch is full."""
         if t_s >= self._next_send_s and math.isfinite(t_s):
             self._next_send_s = (math.floor(t_s / self._interval) + 1.0) * self._interval
+            if self._queue_c is not None:
+                self._queue_c.next_send_s = self._next_send_s
         self._send_batch()
 
     def _send_batch(self) -> None:
         if self._status != "open":
             raise ValueError(f"run log {self.partial_path} is {self._status}")
+        q = self._queue_c
+        if q is not None and q.calls:
+            try:
+                self._put(_encoded_frame(q.take()))
+            except BrokenPipeError:
+                self._status = "failed"
+                self._reap()
+                raise InputError(f"run log {self.path}: its writer process died") from None
         if self._calls:
             batch = self._calls
             self._calls = []
             self._add = self._calls.append
             try:
-                _send(self._cmd, ("calls", batch))
+                self._put(_frame(("calls", batch)))
             except BrokenPipeError:
                 self._status = "failed"
                 self._reap()
@@ -186,6 +273,30 @@ class BackgroundLogWriter:
                 self._status = "failed"
                 self._reap()
             _raise(reply, f"run log {self.path}: its writer process died")
+
+    def _put(self, frame: bytes) -> None:
+        """Send ``frame`` after the frames kept before it, as far as the pipe takes them now
+        (all of it, waiting, once the backlog is over ``BACKLOG_BYTES``)."""
+        self._backlog.append(memoryview(frame))
+        self._backlog_bytes += len(frame)
+        self._drain(wait=self._backlog_bytes > BACKLOG_BYTES)
+
+    def _drain(self, wait: bool) -> None:
+        backlog = self._backlog
+        while backlog:
+            view = backlog[0]
+            try:
+                n = os.write(self._cmd, view)
+            except BlockingIOError:
+                if not wait:
+                    return
+                select.select([], [self._cmd], [])
+                continue
+            self._backlog_bytes -= n
+            if n == len(view):
+                backlog.pop(0)
+            else:
+                backlog[0] = view[n:]
 
     def state(self, vehicle: str, t_s: float, values: Sequence[float | bool]) -> None:
         self._add(("state", vehicle, t_s, values))  # _queue, inlined: called every controller step
@@ -261,7 +372,8 @@ class BackgroundLogWriter:
                 else InputError(f"run log {self.path}: its writer process died")
             )
         try:
-            _send(self._cmd, command)
+            self._put(_frame(command))
+            self._drain(wait=True)
         except BrokenPipeError:
             pass
         reply = _receive(self._rep)
@@ -364,20 +476,25 @@ def _child_main(cmd: int, rep: int, path: Path, kwargs: dict[str, Any]) -> None:
             os._exit(0)
         _send(rep, ("ready",))
         error: BaseException | None = None
-        methods = {
-            name: getattr(log, name)
-            for name in ("state", "command", "touchdown", "fix", "pose", "scene", "event",
-                         "message", "message_encoded", "message_row")
-        }  # fmt: skip
+        methods = {name: getattr(log, name) for name in METHODS}
+        replayer = (
+            None
+            if _calls_module is None
+            else _calls_module.Replayer(tuple(methods[n] for n in METHODS), pickle.loads)
+        )
         while True:
             item = _receive(cmd)
             if item is None:  # the parent died without closing: leave the file as the
                 break  # in-process writer would (flushed chunks, no footer), lock released
-            if item[0] == "calls":
+            if item[0] in ("calls", "encoded"):
                 if error is None:
                     try:
-                        for call in item[1]:
-                            methods[call[0]](*call[1:])
+                        if item[0] == "encoded":
+                            assert replayer is not None  # the parent has the same build
+                            replayer.replay(item[1])
+                        else:
+                            for call in item[1]:
+                                methods[call[0]](*call[1:])
                     except Exception as exc:  # noqa: BLE001 - raised in the parent
                         error = exc
                         _send(rep, _error(exc))

@@ -92,3 +92,18 @@ def test_the_compiled_error_map_step_flies_the_python_log(
     compiled = _fly(scenario, controller, tmp_path / "compiled.mcap")
     monkeypatch.setattr(ErrorMapController, "_make_kernel", lambda self: None)
     assert _fly(scenario, controller, tmp_path / "python.mcap") == compiled
+
+
+@pytest.mark.parametrize("nonblocking", [True, False])
+def test_the_compiled_call_queue_writes_the_pickled_log(
+    scenario: Scenario, nonblocking: bool, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The background writer's calls serialised by coordland/log/_calls.c's CallQueue and
+    replayed by its Replayer, against the pickled tuples, over a pipe written without and with
+    waiting for the writer's process."""
+    from coordland.log import background
+
+    monkeypatch.setattr(background, "NONBLOCKING", nonblocking)
+    compiled = _fly(scenario, "fuzzy", tmp_path / "compiled.mcap")
+    monkeypatch.setattr(background, "COMPILED_CALLS", False)
+    assert _fly(scenario, "fuzzy", tmp_path / "pickled.mcap") == compiled

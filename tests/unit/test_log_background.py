@@ -22,6 +22,16 @@ pytestmark = pytest.mark.unit
 VEHICLES = ("a1", "a2")
 
 
+@pytest.fixture(autouse=True, params=["compiled", "pickled"])
+def call_path(request: pytest.FixtureRequest, monkeypatch: pytest.MonkeyPatch) -> str:
+    """Every test here for both ways of sending the calls (coordland/log/_calls.c's CallQueue
+    and the pickled tuples, its reference)."""
+    if request.param == "compiled" and not background.COMPILED_CALLS:
+        pytest.skip("coordland/log/_calls.c is not built")
+    monkeypatch.setattr(background, "COMPILED_CALLS", request.param == "compiled")
+    return str(request.param)
+
+
 def fill(log: RunLogWriter | BackgroundLogWriter, steps: int = 400) -> None:
     """Every kind of call, over 10 s of simulated time (two flush points, several batches)."""
     row = RowEncoder({"t_s": float, "dropped": bool, "name": str})
