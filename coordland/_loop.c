@@ -25,6 +25,9 @@
    step_fdms(...): the FDM-rate stepping of the lockstep loop (runner._step_fdms_python is the
    same in Python), see below.
 
+   Tail(...): the usual rest of a vehicle's controller step after the controller returned
+   (the finite check, the allocation, the telemetry, state and command messages), see below.
+
    ErrorMap(...): the error-map controllers' step (controllers/error_map.py), see below.
 
    Appender(...): the run log's message appends with the chunk builder's bookkeeping done per
@@ -37,7 +40,7 @@
 #include <string.h>
 #include <structmember.h>
 
-#define KERNEL_VERSION 5
+#define KERNEL_VERSION 6
 #define MAX_FIELDS 64
 
 /* kinds of a field's source */
@@ -1447,6 +1450,233 @@ static PyTypeObject StepType = {
     .tp_methods = Step_methods,
 };
 
+
+/* Tail(flight, step, throttle, telemetry, message, state, command, topic, schema_name,
+        schema, name, dt_s, i_qbar, i_thrust, i_tvc): the usual rest of a vehicle's controller step in
+   runner._control_step once the controller has returned ``cmd``, for a flight whose compiled
+   allocation step (controllers/allocation/_wls.c) is in place. ``run(cmd, t_s, raw, refs,
+   h_ref)`` is, in the same order and with the same objects:
+
+       _finite_command(cmd)                 (elevator and tvc finite floats, dcm None or one)
+       _apply(f, cmd, raw, t_s, dt_s)       (the allocation step's apply, its row as
+                                             f.command; then, where a thrust is commanded now
+                                             or was at the last step, throttle(thrust) and
+                                             f.thrust_commanded: _apply calls the throttle
+                                             first, but the two write different JSBSim
+                                             properties and nothing runs in between, so the
+                                             order leaves the same state, and the apply may
+                                             still decline before anything is written)
+       telemetry = telemetry()
+       if telemetry is not None: message(topic, t_s, {"t_s": t_s, **telemetry}, schema_name,
+                                         schema)
+       state(name, t_s, step.state_row(raw, refs, h_ref, t_s))
+       command(name, t_s, f.command)
+
+   and returns True. Where the command is not that case (a deflection None, a non-finite value,
+   no allocation step, or one that declines the inputs: nothing done then either), it does nothing and returns False, and the
+   caller runs the Python path, the reference (tests/sim/test_compiled_loop.py). */
+typedef struct {
+    PyObject_HEAD
+    PyObject *flight, *step, *throttle, *telemetry, *message, *state, *command, *topic,
+        *schema_name, *schema, *name, *dt;
+    Py_ssize_t i_qbar, i_thrust, i_tvc;
+} Tail;
+
+static PyObject *s_allocation_step, *s_thrust_commanded, *s_command, *s_elevator_deg,
+    *s_tvc_deg, *s_dcm, *s_thrust_lbs, *s_apply, *s_t_s;
+
+static int intern_tail_names(void)
+{
+    struct {
+        PyObject **slot;
+        const char *text;
+    } names[] = {
+        {&s_allocation_step, "allocation_step"}, {&s_thrust_commanded, "thrust_commanded"},
+        {&s_command, "command"}, {&s_elevator_deg, "elevator_deg"}, {&s_tvc_deg, "tvc_deg"},
+        {&s_dcm, "dcm"}, {&s_thrust_lbs, "thrust_lbs"}, {&s_apply, "apply"}, {&s_t_s, "t_s"},
+    };
+    for (size_t i = 0; i < sizeof(names) / sizeof(names[0]); i++) {
+        *names[i].slot = PyUnicode_InternFromString(names[i].text);
+        if (*names[i].slot == NULL) return -1;
+    }
+    return 0;
+}
+
+static int Tail_init(Tail *T, PyObject *args, PyObject *kwds)
+{
+    if (kwds != NULL && PyDict_GET_SIZE(kwds) > 0) {
+        PyErr_SetString(PyExc_TypeError, "Tail() takes positional arguments only");
+        return -1;
+    }
+    PyObject *flight, *step, *throttle, *telemetry, *message, *state, *command, *topic,
+        *schema_name, *schema, *name, *dt;
+    Py_ssize_t i_qbar, i_thrust, i_tvc;
+    if (!PyArg_ParseTuple(args, "OO!OOOOOOOOOO!nnn", &flight, &StepType, &step, &throttle,
+                          &telemetry, &message, &state, &command, &topic, &schema_name, &schema,
+                          &name, &PyFloat_Type, &dt, &i_qbar, &i_thrust, &i_tvc))
+        return -1;
+    const Py_ssize_t n_raw = PyTuple_GET_SIZE(((Step *)step)->getters) + 1;
+    if (i_qbar < 0 || i_qbar >= n_raw || i_thrust < 0 || i_thrust >= n_raw || i_tvc < 0 ||
+        i_tvc >= n_raw) {
+        PyErr_SetString(PyExc_ValueError, "Tail: an index is outside the state");
+        return -1;
+    }
+    PyObject **fields[] = {&T->flight, &T->step, &T->throttle, &T->telemetry, &T->message, &T->state,
+                           &T->command, &T->topic, &T->schema_name, &T->schema, &T->name,
+                           &T->dt};
+    PyObject *values[] = {flight, step, throttle, telemetry, message, state, command, topic, schema_name,
+                          schema, name, dt};
+    for (size_t i = 0; i < sizeof(values) / sizeof(values[0]); i++)
+        Py_XSETREF(*fields[i], Py_NewRef(values[i]));
+    T->i_qbar = i_qbar;
+    T->i_thrust = i_thrust;
+    T->i_tvc = i_tvc;
+    return 0;
+}
+
+static void Tail_dealloc(Tail *T)
+{
+    Py_XDECREF(T->flight);
+    Py_XDECREF(T->step);
+    Py_XDECREF(T->throttle);
+    Py_XDECREF(T->telemetry);
+    Py_XDECREF(T->message);
+    Py_XDECREF(T->state);
+    Py_XDECREF(T->command);
+    Py_XDECREF(T->topic);
+    Py_XDECREF(T->schema_name);
+    Py_XDECREF(T->schema);
+    Py_XDECREF(T->name);
+    Py_XDECREF(T->dt);
+    Py_TYPE(T)->tp_free((PyObject *)T);
+}
+
+/* a finite exact float (the usual command value) */
+static inline int finite_float(PyObject *v)
+{
+    return PyFloat_CheckExact(v) && isfinite(PyFloat_AS_DOUBLE(v));
+}
+
+static PyObject *call_log(PyObject *method, PyObject *const *args, size_t n)
+{
+    PyObject *r = PyObject_Vectorcall(method, args, n, NULL);
+    if (r == NULL) return NULL;
+    Py_DECREF(r);
+    return Py_None;
+}
+
+static PyObject *Tail_run(Tail *T, PyObject *const *args, Py_ssize_t nargs)
+{
+    if (nargs != 5) {
+        PyErr_Format(PyExc_TypeError, "run() takes 5 arguments (%zd given)", nargs);
+        return NULL;
+    }
+    PyObject *cmd = args[0], *t_s = args[1], *raw = args[2], *refs = args[3], *h_ref = args[4];
+    Step *S = (Step *)T->step;
+    if (check_raw(S, raw) < 0) return NULL;
+    PyObject *e = NULL, *tv = NULL, *dcm = NULL, *thrust = NULL, *alloc = NULL, *row = NULL;
+    PyObject *result = Py_False;
+    if ((e = PyObject_GetAttr(cmd, s_elevator_deg)) == NULL ||
+        (tv = PyObject_GetAttr(cmd, s_tvc_deg)) == NULL ||
+        (dcm = PyObject_GetAttr(cmd, s_dcm)) == NULL ||
+        (thrust = PyObject_GetAttr(cmd, s_thrust_lbs)) == NULL)
+        goto fail;
+    if (!finite_float(e) || !finite_float(tv) || !(dcm == Py_None || finite_float(dcm)) ||
+        !(thrust == Py_None || finite_float(thrust)))
+        goto done; /* the Python path: its checks, its messages */
+    PyObject *commanded = PyObject_GetAttr(T->flight, s_thrust_commanded);
+    if (commanded == NULL) goto fail;
+    Py_DECREF(commanded);
+    if (commanded != Py_False && commanded != Py_True) goto done;
+    if ((alloc = PyObject_GetAttr(T->flight, s_allocation_step)) == NULL) goto fail;
+    if (alloc == Py_None) goto done;
+    {
+        PyObject *a[9] = {alloc, t_s, PyList_GET_ITEM(raw, T->i_qbar),
+                          PyList_GET_ITEM(raw, T->i_thrust), PyList_GET_ITEM(raw, T->i_tvc), e,
+                          tv, dcm, T->dt};
+        row = PyObject_VectorcallMethod(s_apply, a, 9 | PY_VECTORCALL_ARGUMENTS_OFFSET, NULL);
+    }
+    if (row == NULL) goto fail;
+    if (row == Py_None) goto done; /* declined, with nothing written: the Python path */
+    result = Py_True;              /* from here on, the step is this one's */
+    if (thrust != Py_None || commanded == Py_True) { /* u = [F, M]: the engines (Eq. 16) */
+        PyObject *r = PyObject_CallOneArg(T->throttle, thrust);
+        if (r == NULL) goto fail;
+        Py_DECREF(r);
+        if (PyObject_SetAttr(T->flight, s_thrust_commanded,
+                             thrust != Py_None ? Py_True : Py_False) < 0)
+            goto fail;
+    }
+    if (PyObject_SetAttr(T->flight, s_command, row) < 0) goto fail;
+    PyObject *tel = PyObject_CallNoArgs(T->telemetry);
+    if (tel == NULL) goto fail;
+    if (tel != Py_None) {
+        PyObject *payload = PyDict_New();
+        if (payload == NULL || PyDict_SetItem(payload, s_t_s, t_s) < 0 ||
+            PyDict_Update(payload, tel) < 0) {
+            Py_XDECREF(payload);
+            Py_DECREF(tel);
+            goto fail;
+        }
+        PyObject *m[5] = {T->topic, t_s, payload, T->schema_name, T->schema};
+        PyObject *r = call_log(T->message, m, 5);
+        Py_DECREF(payload);
+        if (r == NULL) {
+            Py_DECREF(tel);
+            goto fail;
+        }
+    }
+    Py_DECREF(tel);
+    {
+        PyObject *ra[4] = {raw, refs, h_ref, t_s};
+        PyObject *state_row = Step_state_row(S, ra, 4);
+        if (state_row == NULL) goto fail;
+        PyObject *st[3] = {T->name, t_s, state_row};
+        PyObject *r = call_log(T->state, st, 3);
+        Py_DECREF(state_row);
+        if (r == NULL) goto fail;
+    }
+    {
+        PyObject *c[3] = {T->name, t_s, row};
+        if (call_log(T->command, c, 3) == NULL) goto fail;
+    }
+done:
+    Py_XDECREF(e);
+    Py_XDECREF(tv);
+    Py_XDECREF(dcm);
+    Py_XDECREF(thrust);
+    Py_XDECREF(alloc);
+    Py_XDECREF(row);
+    return Py_NewRef(result);
+fail:
+    Py_XDECREF(e);
+    Py_XDECREF(tv);
+    Py_XDECREF(dcm);
+    Py_XDECREF(thrust);
+    Py_XDECREF(alloc);
+    Py_XDECREF(row);
+    return NULL;
+}
+
+static PyMethodDef Tail_methods[] = {
+    {"run", (PyCFunction)(void (*)(void))Tail_run, METH_FASTCALL,
+     "run(cmd, t_s, raw, refs, h_ref) -> True (done) or False (the Python path's case)"},
+    {NULL, NULL, 0, NULL},
+};
+
+static PyTypeObject TailType = {
+    PyVarObject_HEAD_INIT(NULL, 0)
+    .tp_name = "coordland._loop.Tail",
+    .tp_doc = "The usual rest of a vehicle's controller step after the controller returned",
+    .tp_basicsize = sizeof(Tail),
+    .tp_itemsize = 0,
+    .tp_flags = Py_TPFLAGS_DEFAULT,
+    .tp_new = PyType_GenericNew,
+    .tp_init = (initproc)Tail_init,
+    .tp_dealloc = (destructor)Tail_dealloc,
+    .tp_methods = Tail_methods,
+};
+
 static struct PyModuleDef loop_module = {
     PyModuleDef_HEAD_INIT,
     .m_name = "_loop",
@@ -1457,9 +1687,9 @@ static struct PyModuleDef loop_module = {
 
 PyMODINIT_FUNC PyInit__loop(void)
 {
-    if (intern_names() < 0 || intern_error_map_names() < 0 || PyType_Ready(&StepType) < 0 || PyType_Ready(&ThrottleType) < 0 ||
+    if (intern_names() < 0 || intern_error_map_names() < 0 || intern_tail_names() < 0 || PyType_Ready(&StepType) < 0 || PyType_Ready(&ThrottleType) < 0 ||
         PyType_Ready(&MakerType) < 0 || PyType_Ready(&AppenderType) < 0 ||
-        PyType_Ready(&ErrorMapType) < 0)
+        PyType_Ready(&ErrorMapType) < 0 || PyType_Ready(&TailType) < 0)
         return NULL;
     PyObject *mod = PyModule_Create(&loop_module);
     if (mod == NULL) return NULL;
@@ -1476,7 +1706,8 @@ PyMODINIT_FUNC PyInit__loop(void)
         PyModule_AddObjectRef(mod, "Throttle", (PyObject *)&ThrottleType) < 0 ||
         PyModule_AddObjectRef(mod, "Maker", (PyObject *)&MakerType) < 0 ||
         PyModule_AddObjectRef(mod, "Appender", (PyObject *)&AppenderType) < 0 ||
-        PyModule_AddObjectRef(mod, "ErrorMap", (PyObject *)&ErrorMapType) < 0) {
+        PyModule_AddObjectRef(mod, "ErrorMap", (PyObject *)&ErrorMapType) < 0 ||
+        PyModule_AddObjectRef(mod, "Tail", (PyObject *)&TailType) < 0) {
         Py_DECREF(mod);
         return NULL;
     }

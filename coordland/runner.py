@@ -112,6 +112,9 @@ class Flight:
     loop_step: Any = None
     #: Vehicle.command_thrust, compiled where it is built (coordland/_loop.c Throttle)
     command_thrust: Callable[[float | None], object] | None = None
+    #: the usual rest of the controller step after the controller (coordland/_loop.c Tail),
+    #: made once the compiled allocation step exists (see _compiled_tail), else None
+    tail: Any = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -584,7 +587,19 @@ def _control_step(
             refs, obs = step.observe(raw, g, None if flare is None else flare[0])
         if flare is not None:  # the coordinated flare, at the controller rate
             veh.command_guidance(refs.hdot_d_fps, refs.speed_cmd_kts)
+        if g is None:
+            h_ref = raw[V.I_HREF]
+        elif flare is not None:
+            h_ref = flare[1]
+        else:
+            h_ref = g.h_cmd_ft
         cmd = f.controller.step(obs if f.sense is None else f.sense(obs))
+        tail = f.tail
+        if tail is not None and tail.run(cmd, t_s, raw, refs, h_ref):
+            # the compiled form of everything below up to log.command, for the usual command
+            if fix:
+                log.fix(veh.name, t_s, raw[V.I_LAT], raw[V.I_LON], raw[V.I_H_SL] * geo.FT_TO_M)
+            continue
         if not _finite_command(cmd):
             _finish(f, "divergence", f"controller returned a non-finite command {cmd}", log, t_s)
             continue
@@ -593,12 +608,6 @@ def _control_step(
         if telemetry is not None:
             log.message(f.telemetry_topic, t_s, {"t_s": t_s, **telemetry},
                         "coordland.ControllerTelemetry", TELEMETRY_SCHEMA)  # fmt: skip
-        if g is None:
-            h_ref = raw[V.I_HREF]
-        elif flare is not None:
-            h_ref = flare[1]
-        else:
-            h_ref = g.h_cmd_ft
         name = veh.name
         log.state(
             name, t_s,
@@ -607,6 +616,8 @@ def _control_step(
         log.command(name, t_s, f.command)
         if fix:
             log.fix(name, t_s, raw[V.I_LAT], raw[V.I_LON], raw[V.I_H_SL] * geo.FT_TO_M)
+        if tail is None and f.allocation_step is not None and step is not None:
+            f.tail = _compiled_tail(f, step, log, ctrl_dt)
 
 
 def log_guidance(
@@ -662,6 +673,21 @@ COORDINATION_SCHEMA: dict[str, object] = {
     },
     "additionalProperties": True,
 }  # fmt: skip
+
+
+def _compiled_tail(f: Flight, step: Any, log: LogWriter, ctrl_dt: float) -> Any:
+    """coordland/_loop.c's ``Tail`` of this flight: from the controller's command to the
+    /V/command message of :func:`_control_step` (``_finite_command``, ``_apply`` through the
+    compiled allocation step, the telemetry, state and command messages), in C for the usual
+    command; it declines (does nothing) for anything else, and the Python lines, its
+    reference, run (tests/sim/test_compiled_loop.py). None where the kernel is not built."""
+    if _loop_module is None:
+        return None
+    return _loop_module.Tail(
+        f, step, f.command_thrust or f.vehicle.command_thrust, f.controller.telemetry, log.message, log.state, log.command, f.telemetry_topic,
+        "coordland.ControllerTelemetry", TELEMETRY_SCHEMA, f.vehicle.name, float(ctrl_dt),
+        V.I_QBAR, V.I_THRUST, V.I_TVC,
+    )  # fmt: skip
 
 
 def _finite_command(cmd: PitchCommand) -> bool:

@@ -107,3 +107,41 @@ def test_the_compiled_call_queue_writes_the_pickled_log(
     compiled = _fly(scenario, "fuzzy", tmp_path / "compiled.mcap")
     monkeypatch.setattr(background, "COMPILED_CALLS", False)
     assert _fly(scenario, "fuzzy", tmp_path / "pickled.mcap") == compiled
+
+
+@pytest.mark.parametrize(("controller", "in_process"), [("fuzzy", False), ("smc", True)])
+def test_the_compiled_tail_flies_the_python_log(
+    scenario: Scenario,
+    controller: str,
+    in_process: bool,
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """coordland/_loop.c's Tail (the finite check, the allocation with the thrust command, the
+    telemetry, state and command messages) against the Python lines of _control_step; the
+    fuzzy controller without a thrust command, the sliding-mode one with it, through both
+    writers."""
+    make = controller_factory(controller, ControllerOptions())
+
+    def fly(path: Path) -> bytes:
+        options = RunOptions(path, duration_s=DURATION_S, log_in_process=in_process)
+        run_scenario(scenario, make, controller, options)
+        return path.read_bytes()
+
+    taken: list[bool] = []
+    real = runner._compiled_tail
+
+    class Counted:
+        def __init__(self, tail: object) -> None:
+            self.tail = tail
+
+        def run(self, *args: object) -> bool:
+            done = bool(self.tail.run(*args))  # type: ignore[attr-defined]
+            taken.append(done)
+            return done
+
+    monkeypatch.setattr(runner, "_compiled_tail", lambda *args: Counted(real(*args)))
+    compiled = fly(tmp_path / "compiled.mcap")
+    assert sum(taken) > 0.9 * len(taken) > 1000  # the usual case is the compiled one
+    monkeypatch.setattr(runner, "_compiled_tail", lambda *args: None)
+    assert fly(tmp_path / "python.mcap") == compiled

@@ -265,3 +265,67 @@ def test_new_command_is_a_pitch_command() -> None:
             got.dcm = 1.0  # type: ignore[misc]
     with pytest.raises(TypeError):
         new_command(1.0, 2.0)  # type: ignore[call-arg]
+
+
+def test_the_tail_does_the_usual_command_and_nothing_else() -> None:
+    """coordland/_loop.c's Tail: for the usual command (finite deflections, a finite or no
+    thrust, an allocation step that takes it) the allocation, the throttle, the telemetry,
+    state and command messages in _control_step's order; for anything else nothing at all
+    (False), so the Python lines run from the start."""
+    from coordland.controllers.base import PitchCommand
+
+    rng = np.random.default_rng(5)
+    raw = _state(rng)
+    raw[V.I_WOW] = 0.0
+    step, _, _ = _kernel(raw, [0.0])
+    refs, _ = step.observe(raw, None, None)
+    calls: list[tuple] = []
+    row = (1.0, False, 2.0, 3.0, 2.0, 3.0, 0.0, 0.0, "")
+
+    class Alloc:
+        declines = False
+
+        def apply(self, *args: object) -> tuple | None:
+            calls.append(("apply", args))
+            return None if self.declines else row
+
+    alloc = Alloc()
+    flight = SimpleNamespace(allocation_step=alloc, thrust_commanded=False, command=())
+    tel = {"u": 1.0, "on": True}
+
+    def log(kind: str):
+        return lambda *args: calls.append((kind, args))
+
+    tail = runner._loop_module.Tail(
+        flight, step, log("throttle"), lambda: tel, log("message"), log("state"),
+        log("command"), "/a1/controller", "T", {"s": 1}, "a1", DT_S,
+        V.I_QBAR, V.I_THRUST, V.I_TVC,
+    )  # fmt: skip
+    t_s = 1.0
+    unusual = [
+        PitchCommand(None, None), PitchCommand(1.0, math.nan), PitchCommand(1.0, 2.0, math.inf),
+        PitchCommand(1, 2.0), PitchCommand(1.0, 2.0, None, math.nan),
+    ]  # fmt: skip
+    for cmd in unusual:
+        assert tail.run(cmd, t_s, raw, refs, 12.5) is False
+    assert calls == []
+    alloc.declines = True
+    assert tail.run(PitchCommand(1.0, 2.0), t_s, raw, refs, 12.5) is False
+    assert [c[0] for c in calls] == ["apply"] and flight.command == ()
+    calls.clear()
+    alloc.declines = False
+    assert tail.run(PitchCommand(1.0, 2.0, 0.01, 900.0), t_s, raw, refs, 12.5) is True
+    assert [c[0] for c in calls] == ["apply", "throttle", "message", "state", "command"]
+    assert calls[0][1] == (t_s, raw[V.I_QBAR], raw[V.I_THRUST], raw[V.I_TVC], 1.0, 2.0, 0.01,
+                           DT_S)  # fmt: skip
+    assert calls[1][1] == (900.0,) and flight.thrust_commanded is True
+    assert calls[2][1] == ("/a1/controller", t_s, {"t_s": t_s, **tel}, "T", {"s": 1})
+    assert list(calls[2][1][2]) == ["t_s", "u", "on"]
+    assert calls[3][1] == ("a1", t_s, step.state_row(raw, refs, 12.5, t_s))
+    assert calls[4][1] == ("a1", t_s, row) and flight.command is row
+    calls.clear()  # thrust commanded at the last step, none now: back to the autothrottle
+    assert tail.run(PitchCommand(1.0, 2.0), t_s, raw, refs, 12.5) is True
+    assert calls[1] == ("throttle", (None,)) and flight.thrust_commanded is False
+    calls.clear()  # and then the throttles are left alone
+    assert tail.run(PitchCommand(1.0, 2.0), t_s, raw, refs, 12.5) is True
+    assert [c[0] for c in calls] == ["apply", "message", "state", "command"]
