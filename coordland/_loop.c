@@ -1418,11 +1418,52 @@ static PyObject *pack_index(PyObject *self, PyObject *arg)
     return out;
 }
 
+
+/* pose(name, raw, consts) -> runner._pose's tuple (name, east_m, north_m, up_m, phi_rad,
+   theta_rad, psi_rad), consts = (ref_lat_deg, ref_lon_deg, elevation_ft, earth_radius_m,
+   ft_to_m, i_lat, i_lon, i_h_sl, i_phi, i_theta, i_psi): geo.north_east_m and math.radians
+   (x * (pi / 180)) with the same operations in the same order, libm's cos as math.cos
+   (tests/unit/test_loop_kernel.py). */
+static PyObject *pose(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    if (nargs != 3 || !PyList_CheckExact(args[1]) || !PyTuple_CheckExact(args[2]) ||
+        PyTuple_GET_SIZE(args[2]) != 11) {
+        PyErr_SetString(PyExc_TypeError, "pose(name, raw list, 11 constants)");
+        return NULL;
+    }
+    PyObject *raw = args[1], *consts = args[2];
+    double c[5];
+    Py_ssize_t ix[6];
+    for (int i = 0; i < 5; i++) {
+        c[i] = PyFloat_AsDouble(PyTuple_GET_ITEM(consts, i));
+        if (c[i] == -1.0 && PyErr_Occurred()) return NULL;
+    }
+    for (int i = 0; i < 6; i++) {
+        ix[i] = PyLong_AsSsize_t(PyTuple_GET_ITEM(consts, 5 + i));
+        if (ix[i] == -1 && PyErr_Occurred()) return NULL;
+        if (ix[i] < 0 || ix[i] >= PyList_GET_SIZE(raw) ||
+            !PyFloat_Check(PyList_GET_ITEM(raw, ix[i]))) {
+            PyErr_SetString(PyExc_TypeError, "pose(): raw must be a list of floats");
+            return NULL;
+        }
+    }
+    static const double deg_to_rad = 3.14159265358979323846 / 180.0; /* math.radians */
+    const double ref_lat = c[0], ref_lon = c[1], elevation = c[2], radius = c[3], ft = c[4];
+    const double north = ((raw_at(raw, ix[0]) - ref_lat) * deg_to_rad) * radius;
+    const double east = (((raw_at(raw, ix[1]) - ref_lon) * deg_to_rad) * radius) *
+                        cos(ref_lat * deg_to_rad);
+    const double up = (raw_at(raw, ix[2]) - elevation) * ft;
+    return Py_BuildValue("(Odddddd)", args[0], east, north, up, raw_at(raw, ix[3]) * deg_to_rad,
+                         raw_at(raw, ix[4]) * deg_to_rad, raw_at(raw, ix[5]) * deg_to_rad);
+}
+
 static PyMethodDef module_methods[] = {
     {"row_dict", (PyCFunction)(void (*)(void))row_dict, METH_FASTCALL,
      "row_dict(names, kinds, values) -> RowEncoder.encode's dict of the values"},
     {"pack_index", (PyCFunction)pack_index, METH_O,
      "pack_index(pairs) -> bytes: a message index's pairs as little-endian uint64"},
+    {"pose", (PyCFunction)(void (*)(void))pose, METH_FASTCALL,
+     "pose(name, raw, consts) -> runner._pose's /tf pose"},
     {"step_fdms", (PyCFunction)(void (*)(void))step_fdms, METH_FASTCALL,
      "step_fdms(runs, wows, watch, alive, pos, end) -> None or (pos, kind) at an event"},
     {NULL, NULL, 0, NULL},

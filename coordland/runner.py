@@ -412,6 +412,12 @@ def _run_scenario(
             )
         t_s = 0.0
         step_fdms = _step_fdms_python if _loop_module is None else _loop_module.step_fdms
+        pose = None if _loop_module is None else _loop_module.pose
+        pose_consts = (
+            float(ref_lat), float(ref_lon), float(scenario.runway.elevation_ft),
+            geo.EARTH_RADIUS_M, geo.FT_TO_M, V.I_LAT, V.I_LON, V.I_H_SL, V.I_PHI, V.I_THETA,
+            V.I_PSI,
+        )  # fmt: skip
         fdms: _Stepping | None = None
         k = 0
         while k <= n_steps:  # one controller step, then its FDM steps (k .. k + substeps - 1)
@@ -435,11 +441,12 @@ def _run_scenario(
             # the cycle's FDM steps in one call; /tf of this controller step (its poses are of
             # the state read above) is logged after what the first sub-step logged and before
             # what the later ones log, as if logged between them (nothing runs in between)
-            poses = (
-                [_pose(f, ref_lat, ref_lon, scenario.runway.elevation_ft) for f in flights]
-                if k % tf_every == 0
-                else None
-            )
+            if k % tf_every != 0:
+                poses = None
+            elif pose is None:
+                poses = [_pose(f, ref_lat, ref_lon, scenario.runway.elevation_ft) for f in flights]
+            else:  # _pose in C (coordland/_loop.c pose)
+                poses = [pose(f.vehicle.name, f.raw, pose_consts) for f in flights]
             fdms.run(0, n_sub, k, fdm_dt, env, log, t_s, poses)
             if t_s >= next_progress_s:
                 next_progress_s = t_s + PROGRESS_PERIOD_S

@@ -329,3 +329,24 @@ def test_the_tail_does_the_usual_command_and_nothing_else() -> None:
     calls.clear()  # and then the throttles are left alone
     assert tail.run(PitchCommand(1.0, 2.0), t_s, raw, refs, 12.5) is True
     assert [c[0] for c in calls] == ["apply", "message", "state", "command"]
+
+
+def test_pose_is_the_python_pose() -> None:
+    """coordland/_loop.c's pose against runner._pose (geo.north_east_m, math.radians) on
+    random states around two reference points, bit for bit."""
+    from coordland import geo
+
+    rng = np.random.default_rng(9)
+    for ref_lat, ref_lon, elevation in ((48.35, 11.78, 1487), (-33.9, 151.2, 21.0)):
+        consts = (float(ref_lat), float(ref_lon), float(elevation), geo.EARTH_RADIUS_M,
+                  geo.FT_TO_M, V.I_LAT, V.I_LON, V.I_H_SL, V.I_PHI, V.I_THETA, V.I_PSI)  # fmt: skip
+        for _ in range(200):
+            raw = _state(rng)
+            raw[V.I_LAT] = ref_lat + float(rng.normal(0.0, 0.05))
+            raw[V.I_LON] = ref_lon + float(rng.normal(0.0, 0.05))
+            raw[V.I_H_SL] = elevation + float(rng.uniform(-5.0, 3000.0))
+            f = SimpleNamespace(raw=raw, vehicle=SimpleNamespace(name="a1"))
+            want = runner._pose(f, ref_lat, ref_lon, elevation)  # type: ignore[arg-type]
+            got = runner._loop_module.pose("a1", raw, consts)
+            assert len(got) == 7 and got[0] == "a1"
+            assert all(_same(a, b) for a, b in zip(want[1:], got[1:], strict=True)), (want, got)
