@@ -691,7 +691,8 @@ def _compiled_tail(f: Flight, step: Any, log: LogWriter, ctrl_dt: float) -> Any:
     if _loop_module is None:
         return None
     return _loop_module.Tail(
-        f, step, f.command_thrust or f.vehicle.command_thrust, f.controller.telemetry, log.message, log.state, log.command, f.telemetry_topic,
+        f, step, f.command_thrust or f.vehicle.command_thrust, f.controller.telemetry,
+        log.message, log.state, log.command, f.telemetry_topic,
         "coordland.ControllerTelemetry", TELEMETRY_SCHEMA, f.vehicle.name, float(ctrl_dt),
         V.I_QBAR, V.I_THRUST, V.I_TVC,
     )  # fmt: skip
