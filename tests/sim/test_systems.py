@@ -318,6 +318,28 @@ def test_autothrottle_law_windup_hold_and_retard() -> None:
 
 
 @pytest.mark.sim
+def test_autothrottle_holds_the_speed_through_the_flare_and_idles_at_touchdown() -> None:
+    """Regression (2026-12-16, sixth session): the shipped law retarded to idle at 30 ft of gear
+    height in the flare, which cut the thrust (about 1000 to 130 lbf) and with it the
+    thrust-vectoring nozzle's share of the pitch authority just as the flare needs it (the fuzzy
+    map alone sank 5.2 ft/s at touchdown in calm air). Now the speed hold flies the flare down to
+    the runway and the thrust goes to idle at touchdown."""
+    fdm = autothrottle(1.0)
+    assert fdm["ap/autothrottle/retard-height-ft"] == 0.0
+    fdm["ap/speed-cmd-kts"] = fdm["velocities/vc-kts"] + 40.0  # the speed hold asks for full
+    fdm["ap/flare-active"] = 1.0
+    fdm["ap/runway/gear-height-ft"] = 0.5  # a few inches above the runway, still in the air
+    run_for(fdm, 2.5)
+    assert fdm["ap/autothrottle/retard"] == 0.0
+    assert fdm["fcs/throttle-pos-norm[0]"] == pytest.approx(1.0, abs=1e-9)
+    fdm["ap/touchdown"] = 1.0
+    run_for(fdm, 2.5)  # 0.5 /s rate limit: from 1 to 0 in 2 s
+    assert fdm["ap/autothrottle/retard"] == 1.0
+    assert fdm["fcs/throttle-pos-norm[0]"] == 0.0
+    assert fdm["fcs/throttle-pos-norm[1]"] == 0.0
+
+
+@pytest.mark.sim
 def test_autothrottle_external_mode_follows_the_controller_even_in_the_retard() -> None:
     """ap/throttle-mode = 1 (the sliding-mode controller's thrust F, paper Eq. 16): both
     throttles follow fcs/ext/throttle-cmd-norm through the 0.5 /s limiter, the speed hold's
