@@ -22,8 +22,9 @@
     with it, exactly when the flare needs it. Measured (docs/controllers.md, "Sixth session"):
     the fuzzy map alone (augmentation none) in calm air sinks 2.06-2.12 ft/s at touchdown with
     the speed hold in the flare against 5.22 with the 30 ft retard; in ten-run Monte Carlo
-    campaigns (wind up to 15 kt, Milspec severity 3) the fuzzy controller's touchdown sinks mean 3.32-3.54
-    against 3.59-3.68 ft/s. A larger value restores a retard in the flare.
+    campaigns (wind up to 15 kt, Milspec severity 3) the fuzzy controller's touchdown sinks mean 3.32
+    (seeds 31-35) and 3.54 (21-25) against 3.66 (31-34) and 3.68 (21-25) ft/s. A larger value
+    restores a retard in the flare (at or below that gear height).
   The throttle then passes a 0.5 /s rate limiter (the engine adds its own spool lag).
   Disengaged: each throttle follows its own fcs/throttle-cmd-norm[i] (through the limiter).
   External (ap/throttle-mode = 1): a controller that commands the engines itself (the

@@ -101,7 +101,8 @@ class SmcParams:
     #: In the flare: F = 0, idle (a flare retard). Off in the shipped
     #: controllers/data/smc_default.json since 2026-12-16: the speed surface keeps F through the
     #: flare, as systems/autothrottle.xml's speed hold now does for every other controller (the
-    #: nozzle is a pitch effector only while there is thrust; docs/controllers.md).
+    #: nozzle is a pitch effector only while there is thrust; docs/controllers.md). True in the
+    #: dataclass: a parameter file without the key retards.
     flare_retard: bool = True
     #: In the flare, the γ command straight from the flare law's ḣ command instead of the ḣ
     #: surface's integrated vertical acceleration: γ_c = asin(ḣ_d / V), γ̇_c = ḧ_d / (V cos γ)

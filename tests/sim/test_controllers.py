@@ -134,11 +134,12 @@ def test_smc_flare_loop_option_lands_the_team_in_calm_air(tmp_path) -> None:  # 
 
 
 @pytest.mark.parametrize("name", ["fuzzy", "smc"])
-def test_thrust_and_the_nozzle_stay_in_the_flare(name: str, tmp_path) -> None:  # type: ignore[no-untyped-def]
+def test_thrust_stays_through_the_flare(name: str, tmp_path) -> None:  # type: ignore[no-untyped-def]
     """Regression (2026-12-16, sixth session): the flare used to run at idle thrust (the
     autothrottle's 30 ft retard, the SMC's ``flare_retard``), so the nozzle could not pitch the
-    aircraft there. Now, in the default scenario in calm air, each vehicle keeps at least half of
-    its approach thrust until its wheels touch, and the team lands inside the criteria."""
+    aircraft there (its moment is thrust x arm x sin(deflection): the authority goes with the
+    thrust). Now, in the default scenario in calm air, each vehicle keeps at least half of its
+    approach thrust until its wheels touch, and the team lands inside the criteria."""
     from coordland.log.reader import read_topic
     from coordland.metrics import metrics_from_file
     from coordland.runner import RunOptions, run_scenario
@@ -152,8 +153,8 @@ def test_thrust_and_the_nozzle_stay_in_the_flare(name: str, tmp_path) -> None:  
         s = read_topic(path, f"/{vehicle}/state")
         airborne = s[s["wow"] < 0.5]
         flare = airborne[airborne["flare"] > 0.5]
+        assert len(flare) > 100  # the flare lasts several seconds at 40 Hz
         approach = airborne[
             (airborne["flare"] < 0.5) & (airborne["t_s"] > flare["t_s"].iloc[0] - 20.0)
         ]
-        assert len(flare) > 100  # the flare lasts several seconds at 40 Hz
         assert flare["thrust_lbs"].min() > 0.5 * approach["thrust_lbs"].mean(), vehicle
