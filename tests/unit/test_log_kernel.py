@@ -59,6 +59,14 @@ def test_this_build_has_the_compiled_reader() -> None:
     assert reader._kernel_module is not None, reader._kernel_problem
 
 
+def test_this_build_has_the_compiled_call_queue() -> None:
+    """tests/unit/test_log_calls.py skips itself where coordland/log/_calls.c is not built; this
+    fails there instead, as for the other kernels."""
+    from coordland.log import background
+
+    assert background._calls_module is not None, background._calls_problem
+
+
 def test_crc32_is_zlibs() -> None:
     kernel = reader._kernel_module
     assert kernel is not None
