@@ -638,14 +638,16 @@ def log_guidance(
     if encoder is None:
         fields: dict[str, type] = {
             "t_s": float, "xi_ft": float, "h_cmd_ft": float, "hdot_cmd_fps": float,
-            "speed_cmd_kts": float, "on_glideslope": bool,
+            "speed_cmd_kts": float, "on_glideslope": bool, "flare_t_td_s": float,
         }  # fmt: skip
         for nb in g.received:
             fields.update({f"{nb}_dropped": bool, f"{nb}_lost": int, f"{nb}_sent_t_s": float, f"{nb}_xi_ft": float,
                            f"{nb}_vc_kts": float, f"{nb}_x_m": float})  # fmt: skip
         encoder = f.coordination_encoder = RowEncoder(fields)  # the keys are fixed in a run
     xi = coordinator.xi_ft[i] if coordinator.xi_ft is not None else math.nan
+    target = g.flare
     values: list[object] = [t_s, xi, g.h_cmd_ft, g.hdot_cmd_fps, g.speed_cmd_kts, g.on_glideslope]
+    values.append(math.nan if target is None else target.t_td_s)  # not latched (yet): null
     nan = math.nan
     lost = coordinator.lost[i]
     for nb, msg in g.received.items():
@@ -672,11 +674,12 @@ COORDINATION_SCHEMA: dict[str, object] = {
     "type": "object",
     "description": "Consensus state of one vehicle and the latest message it holds from each neighbour "
     "(NAME_sent_t_s: when that message was sent; NAME_dropped: this update's message from NAME "
-    "was lost; NAME_lost: messages from NAME lost so far).",
+    "was lost; NAME_lost: messages from NAME lost so far); flare_t_td_s: the touchdown time its "
+    "coordinated flare flies to, its in-trail offset included (null until it latched).",
     "properties": {
         "t_s": {"type": "number"}, "xi_ft": {"type": "number"}, "h_cmd_ft": {"type": "number"},
         "hdot_cmd_fps": {"type": "number"}, "speed_cmd_kts": {"type": "number"},
-        "on_glideslope": {"type": "boolean"},
+        "on_glideslope": {"type": "boolean"}, "flare_t_td_s": {"type": ["number", "null"]},
     },
     "additionalProperties": True,
 }  # fmt: skip

@@ -137,6 +137,15 @@ def test_in_trail_slots_over_a_lossy_network(tmp_path: Path) -> None:
     assert received["a2_lost"].is_monotonic_increasing
     age = received["t_s"] - received["a2_sent_t_s"]
     assert age.dropna().min() >= 0.5 - 1e-9
+    # the touchdown time each vehicle's coordinated flare flies to: null until it latched, then
+    # its slot's time, which it then meets (the in-trail offsets in it)
+    for name in ("a1", "a2", "a3"):
+        rows = read_topic(log.path, f"/{name}/coordination")
+        td = rows["flare_t_td_s"]
+        assert td.isna().iloc[0] and td.notna().iloc[-1]
+        latched = td.dropna()
+        assert latched.nunique() == 1  # latched once, held
+        assert latched.iloc[0] == pytest.approx(t[name], abs=0.5)
 
 
 class Thrusting(Fixed):
