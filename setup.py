@@ -23,6 +23,7 @@ def kernel(name: str, source: str, depends: tuple[str, ...] = ()) -> Extension:
 setup(
     ext_modules=[
         kernel("coordland._loop", "coordland/_loop.c"),
+        kernel("coordland._coordination", "coordland/_coordination.c"),
         kernel("coordland.controllers.fuzzy._mamdani", "controllers/fuzzy/_mamdani.c"),
         kernel("coordland.controllers.allocation._wls", "controllers/allocation/_wls.c"),
         kernel("coordland.controllers.smc._smc", "controllers/smc/_smc.c"),

@@ -31,9 +31,11 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
+from coordland.controllers import compiled
 from coordland.errors import InputError
 from coordland.flare import flare_tau_s, predicted_touchdown_s, profile_tau_s
 
@@ -271,6 +273,10 @@ class Coordinator:
         #: per vehicle, its latched flare target (None until it flares)
         self.flare_targets: list[FlareTarget | None] = [None] * n
         self._sin_gs = math.sin(math.radians(config.glideslope_deg))
+        #: coordland/_coordination.c's Core: this update's bookkeeping after the touchdown
+        #: predictions, and the /V/coordination rows' values, in C (the lines of step below
+        #: are its reference); None where it is not built
+        self.core: Any = _core(self)
 
     def glideslope_h_ft(self, x_m: float) -> float:
         """Glide-path height above the threshold at along-track position x (negative before it)."""
@@ -312,6 +318,12 @@ class Coordinator:
                     ) - self._offset_s[i]  # fmt: skip
         if self.xi_ft is None:
             self.xi_ft = list(h_ft)
+        if self.core is not None:  # what follows, in C (tests/unit/test_coordination_kernel.py)
+            out = self.core.update(
+                t_s, h_ft, vc_kts, x_m, vt_fps, td, coordinated, gear_h_ft, along_speed_fps, flaring
+            )
+            if out is not NotImplemented:
+                return out  # type: ignore[no-any-return]
         xi = self.xi_ft
         delay = self.delay_steps
         p_drop = cfg.drop_probability
@@ -411,3 +423,23 @@ class Coordinator:
             t_td, tau, cfg.flare_sink_td_fps, cfg.flare_k_h_per_s,
             cfg.flare_max_sink_fps, cfg.flare_lead_s, t_s, cfg.flare_lead_ramp_s,
         )  # fmt: skip
+
+
+#: coordland/_coordination.c (its KERNEL_VERSION)
+COORDINATION_KERNEL_VERSION = 1
+_core_module, _core_problem = compiled.load("coordland._coordination", COORDINATION_KERNEL_VERSION)
+
+
+def _core(coordinator: Coordinator) -> Any:
+    """The compiled bookkeeping of ``coordinator`` (coordland/_coordination.c ``Core``), or None
+    where it is not built (one warning per process) or the coordinator is a subclass (whose
+    methods the kernel would not call)."""
+    if type(coordinator) is not Coordinator:
+        return None
+    if _core_module is None:
+        compiled.warn_fallback(
+            "coordination update", _core_problem, "about 20 us an update",
+            "the Python lines fly instead (the same bits",
+        )  # fmt: skip
+        return None
+    return _core_module.Core(coordinator, Shared, Guidance)

@@ -104,6 +104,8 @@ class Flight:
     allocation_step: Any = None
     command: tuple = ()  # the /V/command values of the last controller step
     coordination_encoder: RowEncoder | None = None
+    #: a neighbour's name -> its index in the Coordinator (log_guidance; fixed in a run)
+    coordination_index: dict[str, int] | None = None
     guidance: Guidance | None = None  # the coordination layer's last references (held)
     sense: Callable[[Observation], Observation] | None = None  # sensor model (coordland.hooks)
     thrust_commanded: bool = False  # the controller, not the autothrottle, sets the throttles
@@ -645,17 +647,31 @@ def log_guidance(
                            f"{nb}_vc_kts": float, f"{nb}_x_m": float})  # fmt: skip
         encoder = f.coordination_encoder = RowEncoder(fields)  # the keys are fixed in a run
     xi = coordinator.xi_ft[i] if coordinator.xi_ft is not None else math.nan
+    lost = coordinator.lost[i]
+    if coordinator.core is not None:  # _coordination_values in C (coordland/_coordination.c)
+        index = f.coordination_index
+        if index is None:
+            index = f.coordination_index = {nb: coordinator.names.index(nb) for nb in g.received}
+        values = coordinator.core.row(t_s, xi, g, lost, index, math.nan)
+    else:
+        values = _coordination_values(t_s, xi, g, lost, coordinator.names)
+    log.message_row(f"/{name}/coordination", t_s, encoder, values, "coordland.Coordination",
+                        COORDINATION_SCHEMA)  # fmt: skip
+
+
+def _coordination_values(
+    t_s: float, xi: float, g: Guidance, lost: list[int], names: tuple[str, ...]
+) -> list[object]:
+    """The values of one /V/coordination row (coordland/_coordination.c ``row``'s reference)."""
     values: list[object] = [t_s, xi, g.h_cmd_ft, g.hdot_cmd_fps, g.speed_cmd_kts, g.on_glideslope]
     nan = math.nan
-    lost = coordinator.lost[i]
     for nb, msg in g.received.items():
-        n_lost = lost[coordinator.names.index(nb)]
+        n_lost = lost[names.index(nb)]
         if msg is None:
             values += [nb in g.dropped, n_lost, nan, nan, nan, nan]  # nothing received yet: null
         else:
             values += [nb in g.dropped, n_lost, msg.t_s, msg.xi_ft, msg.vc_kts, msg.x_m]
-    log.message_row(f"/{name}/coordination", t_s, encoder, values, "coordland.Coordination",
-                        COORDINATION_SCHEMA)  # fmt: skip
+    return values
 
 
 TELEMETRY_SCHEMA: dict[str, object] = {

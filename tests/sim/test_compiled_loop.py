@@ -145,3 +145,15 @@ def test_the_compiled_tail_flies_the_python_log(
     assert sum(taken) > 0.9 * len(taken) > 1000  # the usual case is the compiled one
     monkeypatch.setattr(runner, "_compiled_tail", lambda *args: None)
     assert fly(tmp_path / "python.mcap") == compiled
+
+
+def test_the_compiled_coordination_flies_the_python_log(
+    scenario: Scenario, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """coordland/_coordination.c (the coordination layer's update after its touchdown
+    predictions, the /V/coordination rows' values) against its Python lines."""
+    from coordland import coordination
+
+    compiled = _fly(scenario, "baseline", tmp_path / "compiled.mcap")
+    monkeypatch.setattr(coordination, "_core", lambda coordinator: None)
+    assert _fly(scenario, "baseline", tmp_path / "python.mcap") == compiled
