@@ -17,7 +17,10 @@
      not the usual (a list of exact floats of the team's size, xi_ft set): the Python runs.
 
    row(t_s, xi, guidance, lost_i, index, nan) -> the /V/coordination row's values
-     (runner.log_guidance): index maps a neighbour's name to its position in lost_i. */
+     (runner.log_guidance): index maps a neighbour's name to its position in lost_i.
+
+   inputs(flights, indices, flying, nan, half): the runner's input lists of an update (see
+     below). */
 
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -88,7 +91,7 @@ typedef struct {
 } Core;
 
 static PyObject *s_xi_ft, *s_sent, *s_latest, *s_lost, *s_hdot_cmd, *s_flare_targets,
-    *s_latch, *s_random, *s_append;
+    *s_latch, *s_random, *s_append, *s_raw, *s_status;
 
 static int get_double(PyObject *obj, const char *name, double *out)
 {
@@ -501,6 +504,77 @@ static PyObject *Core_row(Core *C, PyObject *const *args, Py_ssize_t nargs)
     return values;
 }
 
+/* inputs(flights, indices, flying, nan, half) -> the seven lists of Coordinator.step's inputs
+   that runner._coordination_inputs builds from each flight's raw state (its reference):
+   raw[i] for the first four and the sixth index, raw[gear] or nan where the flight's status is
+   not ``flying``, raw[flare] > half; the very objects of the raw lists. */
+static PyObject *inputs(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    if (nargs != 5 || !PyList_Check(args[0]) || !PyTuple_Check(args[1]) ||
+        PyTuple_GET_SIZE(args[1]) != 7) {
+        PyErr_SetString(PyExc_TypeError, "inputs(flights, 7 indices, flying, nan, half)");
+        return NULL;
+    }
+    PyObject *flights = args[0], *flying = args[2], *nan = args[3], *half = args[4];
+    Py_ssize_t n = PyList_GET_SIZE(flights), idx[7];
+    for (int k = 0; k < 7; k++) {
+        idx[k] = PyLong_AsSsize_t(PyTuple_GET_ITEM(args[1], k));
+        if (idx[k] < 0) {
+            if (!PyErr_Occurred()) PyErr_SetString(PyExc_IndexError, "inputs: index < 0");
+            return NULL;
+        }
+    }
+    PyObject *cols[7] = {NULL};
+    PyObject *out = NULL;
+    for (int k = 0; k < 7; k++)
+        if ((cols[k] = PyList_New(n)) == NULL) goto done;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        PyObject *f = PyList_GET_ITEM(flights, i);
+        PyObject *raw = PyObject_GetAttr(f, s_raw);
+        if (raw == NULL) goto done;
+        PyObject *status = PyObject_GetAttr(f, s_status);
+        int fl = status == NULL ? -1 : PyObject_RichCompareBool(status, flying, Py_EQ);
+        Py_XDECREF(status);
+        if (fl < 0 || !PyList_Check(raw)) {
+            if (fl >= 0) PyErr_SetString(PyExc_TypeError, "inputs: a flight's raw is a list");
+            Py_DECREF(raw);
+            goto done;
+        }
+        for (int k = 0; k < 7; k++) {
+            if (idx[k] >= PyList_GET_SIZE(raw)) {
+                PyErr_SetString(PyExc_IndexError, "inputs: index past the raw state");
+                Py_DECREF(raw);
+                goto done;
+            }
+        }
+        PyList_SET_ITEM(cols[0], i, Py_NewRef(PyList_GET_ITEM(raw, idx[0])));
+        PyList_SET_ITEM(cols[1], i, Py_NewRef(PyList_GET_ITEM(raw, idx[1])));
+        PyList_SET_ITEM(cols[2], i, Py_NewRef(PyList_GET_ITEM(raw, idx[2])));
+        PyList_SET_ITEM(cols[3], i, Py_NewRef(PyList_GET_ITEM(raw, idx[3])));
+        PyList_SET_ITEM(cols[4], i, Py_NewRef(fl ? PyList_GET_ITEM(raw, idx[4]) : nan));
+        PyList_SET_ITEM(cols[5], i, Py_NewRef(PyList_GET_ITEM(raw, idx[5])));
+        PyObject *above = PyObject_RichCompare(PyList_GET_ITEM(raw, idx[6]), half, Py_GT);
+        Py_DECREF(raw);
+        if (above == NULL) goto done;
+        PyList_SET_ITEM(cols[6], i, above);
+    }
+    out = PyTuple_New(7);
+    if (out == NULL) goto done;
+    for (int k = 0; k < 7; k++) {
+        PyTuple_SET_ITEM(out, k, cols[k]);
+        cols[k] = NULL;
+    }
+done:
+    for (int k = 0; k < 7; k++) Py_XDECREF(cols[k]);
+    return out;
+}
+
+static PyMethodDef module_methods[] = {
+    {"inputs", (PyCFunction)(void (*)(void))inputs, METH_FASTCALL,
+     "Coordinator.step's input lists from the flights' raw states"},
+    {NULL, NULL, 0, NULL},
+};
+
 static PyMethodDef Core_methods[] = {
     {"update", (PyCFunction)(void (*)(void))Core_update, METH_FASTCALL,
      "Coordinator.step after the touchdown predictions"},
@@ -524,7 +598,8 @@ static PyTypeObject CoreType = {
 
 static struct PyModuleDef coordination_module = {
     PyModuleDef_HEAD_INIT, "coordland._coordination",
-    "The coordination layer's per-update bookkeeping in C (coordland/coordination.py)", -1, NULL,
+    "The coordination layer's per-update bookkeeping in C (coordland/coordination.py)", -1,
+    module_methods,
 };
 
 PyMODINIT_FUNC PyInit__coordination(void)
@@ -541,6 +616,8 @@ PyMODINIT_FUNC PyInit__coordination(void)
     INTERN(s_latch, "_latch")
     INTERN(s_random, "random")
     INTERN(s_append, "append")
+    INTERN(s_raw, "raw")
+    INTERN(s_status, "status")
 #undef INTERN
     PyObject *m = PyModule_Create(&coordination_module);
     if (m == NULL) return NULL;

@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING, Any
 import jsbsim
 import numpy as np
 
+from coordland import coordination as coordination_module
 from coordland import geo
 from coordland import props as P
 from coordland import vehicle as V
@@ -567,13 +568,12 @@ def _control_step(
         else:
             _check_state(f, f.raw, env, log, t_s)
     if coordinator is not None and coordinate:  # at the coordination rate; held in between
-        raws = [f.raw for f in flights]  # a finished vehicle keeps broadcasting its last state
-        guidance = coordinator.step(
-            t_s, [r[V.I_H_AGL] for r in raws], [r[V.I_VC] for r in raws], [r[V.I_X] for r in raws],
-            [r[V.I_VT] for r in raws],
-            [r[V.I_GEAR_H] if f.status == STATUS_FLYING else math.nan for f, r in zip(flights, raws, strict=True)],
-            [r[V.I_VX] for r in raws], [r[V.I_FLARE] > 0.5 for r in raws],
-        )  # fmt: skip
+        # a finished vehicle keeps broadcasting its last state
+        if _coordination_inputs_c is None:
+            inputs = _coordination_inputs(flights)
+        else:  # the same lists (coordland/_coordination.c inputs)
+            inputs = _coordination_inputs_c(flights, _INPUT_INDICES, STATUS_FLYING, math.nan, 0.5)
+        guidance = coordinator.step(t_s, *inputs)
         for f, new in zip(flights, guidance, strict=True):
             f.guidance = new
             if f.status == STATUS_FLYING:
@@ -627,6 +627,24 @@ def _control_step(
             log.fix(name, t_s, raw[V.I_LAT], raw[V.I_LON], raw[V.I_H_SL] * geo.FT_TO_M)
         if tail is None and f.allocation_step is not None and step is not None:
             f.tail = _compiled_tail(f, step, log, ctrl_dt)
+
+
+def _coordination_inputs(flights: list[Flight]) -> tuple[list[Any], ...]:
+    """Coordinator.step's inputs after t_s from each flight's last state read: heights, airspeeds,
+    along-track positions, true airspeeds, main-gear heights (NaN once it stopped flying), ground
+    speeds along the lane and the flare flags."""
+    raws = [f.raw for f in flights]
+    return (
+        [r[V.I_H_AGL] for r in raws], [r[V.I_VC] for r in raws], [r[V.I_X] for r in raws],
+        [r[V.I_VT] for r in raws],
+        [r[V.I_GEAR_H] if f.status == STATUS_FLYING else math.nan for f, r in zip(flights, raws, strict=True)],
+        [r[V.I_VX] for r in raws], [r[V.I_FLARE] > 0.5 for r in raws],
+    )  # fmt: skip
+
+
+#: _coordination_inputs in C where the coordination kernel is built, else None
+_coordination_inputs_c = getattr(coordination_module._core_module, "inputs", None)
+_INPUT_INDICES = (V.I_H_AGL, V.I_VC, V.I_X, V.I_VT, V.I_GEAR_H, V.I_VX, V.I_FLARE)
 
 
 def log_guidance(

@@ -144,3 +144,33 @@ def test_this_build_has_the_kernel() -> None:
     """make setup builds it; a missing build would fly the (slower) Python silently but for a
     warning."""
     assert coordination._core_module is not None, coordination._core_problem
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_inputs_match_the_runners_lists(seed: int) -> None:
+    """coordland/_coordination.c inputs against runner._coordination_inputs: the same lists of
+    the same objects (a finished flight's gear height NaN, the flare flag's comparison)."""
+    from types import SimpleNamespace
+
+    from coordland import runner
+    from coordland import vehicle as V
+
+    rng = random.Random(seed)
+    odd = [0.0, -0.0, 0.5, math.nan, math.inf, -math.inf, 0.5000000000000001]
+    flights = [
+        SimpleNamespace(
+            raw=[
+                rng.choice(odd) if rng.random() < 0.2 else rng.uniform(-1e3, 1e3)
+                for _ in V.STATE_PROPS
+            ],
+            status=rng.choice([runner.STATUS_FLYING, "landed", "crash"]),
+        )  # fmt: skip
+        for _ in range(rng.randint(0, 5))
+    ]
+    got = runner._coordination_inputs_c(
+        flights, runner._INPUT_INDICES, runner.STATUS_FLYING, math.nan, 0.5
+    )
+    want = runner._coordination_inputs(flights)  # type: ignore[arg-type]
+    assert _bits(list(got)) == _bits(list(want))
+    assert all(a is b for g, w in zip(got, want, strict=True) for a, b in zip(g, w, strict=True)
+               if type(a) is float and not math.isnan(a))  # fmt: skip
