@@ -36,6 +36,18 @@ from mcap.writer import CompressionType, IndexType, Writer
 
 from coordland.controllers import compiled
 
+#: The run-log reader's kernel (coordland/log/_logread.c, coordland.log.reader.KERNEL_VERSION)
+#: for its crc32: zlib.crc32's value folded with carry-less multiplication (about 5x zlib
+#: 1.2.13's here, tests/unit/test_log_kernel.py), for the chunks' uncompressed CRC: 50 MB of
+#: chunks in a full fuzzy mission. zlib.crc32 where it is not built or the CPU cannot fold.
+LOGREAD_KERNEL_VERSION = 2
+_logread_module, _ = compiled.load("coordland.log._logread", LOGREAD_KERNEL_VERSION)
+_crc32: Callable[..., int] = (
+    _logread_module.crc32
+    if _logread_module is not None and _logread_module.CRC32_FOLDED
+    else zlib.crc32
+)
+
 if TYPE_CHECKING:
     from collections.abc import Sequence
 
@@ -91,7 +103,7 @@ class ChunkWriter(Writer):
         chunk = Chunk(
             compression=compression, data=data, message_start_time=builder.message_start_time,
             message_end_time=builder.message_end_time,
-            uncompressed_crc=zlib.crc32(chunk_data) if crcs else 0,
+            uncompressed_crc=_crc32(chunk_data) if crcs else 0,
             uncompressed_size=len(chunk_data),
         )  # fmt: skip
         flush = self._Writer__flush  # type: ignore[attr-defined]

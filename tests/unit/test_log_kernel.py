@@ -83,6 +83,19 @@ def test_crc32_is_zlibs() -> None:
     assert reader._crc32(blob) == zlib.crc32(blob)
 
 
+def test_the_writer_folds_its_chunk_crcs_with_the_readers_kernel() -> None:
+    """coordland/log/mcap_append.py's chunk CRC is this kernel's crc32 (zlib's value, above)
+    where it folds, loaded at the reader's kernel version."""
+    from coordland.log import mcap_append
+
+    assert mcap_append.LOGREAD_KERNEL_VERSION == reader.KERNEL_VERSION
+    kernel = reader._kernel_module
+    assert kernel is not None
+    assert mcap_append._crc32 is (kernel.crc32 if kernel.CRC32_FOLDED else zlib.crc32)
+    blob = random.Random(5).randbytes(1 << 20)
+    assert mcap_append._crc32(blob) == zlib.crc32(blob)
+
+
 def test_the_shipped_powers_of_five_are_the_generators() -> None:
     shipped = (Path(reader.__file__).parent / "_pow5.h").read_text()
     assert shipped == _pow5_gen.header()
