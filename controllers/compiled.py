@@ -4,7 +4,8 @@
 inference), ``controllers/rmnc/_rough.c`` (the rough network's forward pass and the mimetic
 learner's normal equations), ``controllers/smc/_smc.c`` (the sliding-mode step),
 ``controllers/allocation/_wls.c`` (the runner's allocation step), ``coordland/_loop.c`` (the
-runner's per-vehicle work and the log's row conversions), ``coordland/log/_calls.c`` (the
+runner's per-vehicle work and the log's row conversions), ``coordland/_coordination.c`` (the
+coordination layer's per-update bookkeeping and its log rows' values), ``coordland/log/_calls.c`` (the
 background log's call queue and its replay) and ``coordland/log/_logread.c`` (the run-log
 reader's record walk and tables). Each has a reference implementation beside it that
 tests compare it with. Where a kernel is not built (no compiler; the extensions are optional)
