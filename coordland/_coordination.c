@@ -93,6 +93,33 @@ typedef struct {
 static PyObject *s_xi_ft, *s_sent, *s_latest, *s_lost, *s_hdot_cmd, *s_flare_targets,
     *s_latch, *s_random, *s_append, *s_raw, *s_status;
 
+/* the coordinator holds its Core and the Core its coordinator: a cycle the garbage collector
+   must see (tp_traverse, tp_clear), or every run's coordinator would stay alive */
+static int Core_traverse(Core *C, visitproc visit, void *arg)
+{
+    Py_VISIT(C->coordinator);
+    Py_VISIT(C->shared_type);
+    Py_VISIT(C->guidance_type);
+    Py_VISIT(C->rngs);
+    for (Py_ssize_t i = 0; i < C->n && i < MAX_N; i++)
+        for (Py_ssize_t k = 0; k < C->n_nbrs[i]; k++) Py_VISIT(C->nbr_name[i][k]);
+    return 0;
+}
+
+static int Core_clear(Core *C)
+{
+    for (Py_ssize_t i = 0; i < C->n && i < MAX_N; i++) {
+        for (Py_ssize_t k = 0; k < C->n_nbrs[i]; k++) Py_CLEAR(C->nbr_name[i][k]);
+        C->n_nbrs[i] = 0;
+    }
+    C->n = 0;
+    Py_CLEAR(C->coordinator);
+    Py_CLEAR(C->shared_type);
+    Py_CLEAR(C->guidance_type);
+    Py_CLEAR(C->rngs);
+    return 0;
+}
+
 static int get_double(PyObject *obj, const char *name, double *out)
 {
     PyObject *v = PyObject_GetAttrString(obj, name);
@@ -117,6 +144,7 @@ static int Core_init(Core *C, PyObject *args, PyObject *kwds)
     if (!PyArg_ParseTuple(args, "OO!O!", &coord, &PyType_Type, &shared_type, &PyType_Type,
                           &guidance_type))
         return -1;
+    Core_clear(C); /* a second __init__ starts afresh */
     for (int k = 0; k < N_S; k++)
         if (slot_offset(shared_type, shared_names[k], &C->s_off[k]) < 0) return -1;
     for (int k = 0; k < N_G; k++)
@@ -149,8 +177,12 @@ static int Core_init(Core *C, PyObject *args, PyObject *kwds)
             goto done;
         }
         C->slot_m[i] = PyFloat_AS_DOUBLE(s);
-        C->n_nbrs[i] = PyList_GET_SIZE(row);
-        for (Py_ssize_t k = 0; k < C->n_nbrs[i]; k++) {
+        const Py_ssize_t m = PyList_GET_SIZE(row);
+        if (m > C->n) {
+            PyErr_SetString(PyExc_ValueError, "Core: more neighbours than vehicles");
+            goto done;
+        }
+        for (Py_ssize_t k = 0; k < m; k++) {
             PyObject *e = PyList_GET_ITEM(row, k);
             if (!PyTuple_Check(e) || PyTuple_GET_SIZE(e) != 3 ||
                 !PyFloat_CheckExact(PyTuple_GET_ITEM(e, 1))) {
@@ -165,6 +197,7 @@ static int Core_init(Core *C, PyObject *args, PyObject *kwds)
             C->nbr_j[i][k] = j;
             C->nbr_a[i][k] = PyFloat_AS_DOUBLE(PyTuple_GET_ITEM(e, 1));
             C->nbr_name[i][k] = Py_NewRef(PyTuple_GET_ITEM(e, 2));
+            C->n_nbrs[i] = k + 1; /* what Core_clear releases */
         }
     }
     if (get_double(coord, "dt_s", &C->dt_s) < 0 || get_double(coord, "_tan_gs", &C->tan_gs) < 0 ||
@@ -198,12 +231,8 @@ done:
 
 static void Core_dealloc(Core *C)
 {
-    for (Py_ssize_t i = 0; i < C->n && i < MAX_N; i++)
-        for (Py_ssize_t k = 0; k < C->n_nbrs[i]; k++) Py_XDECREF(C->nbr_name[i][k]);
-    Py_XDECREF(C->coordinator);
-    Py_XDECREF(C->shared_type);
-    Py_XDECREF(C->guidance_type);
-    Py_XDECREF(C->rngs);
+    PyObject_GC_UnTrack(C);
+    Core_clear(C);
     Py_TYPE(C)->tp_free((PyObject *)C);
 }
 
@@ -231,6 +260,7 @@ static PyObject *Core_update(Core *C, PyObject *const *args, Py_ssize_t nargs)
         PyErr_SetString(PyExc_TypeError, "update: 10 arguments");
         return NULL;
     }
+    if (C->coordinator == NULL) Py_RETURN_NOTIMPLEMENTED; /* not initialised, or cleared */
     PyObject *t_obj = args[0], *td_list = args[5], *gear = args[7], *along = args[8],
              *flaring = args[9];
     Py_ssize_t n = C->n;
@@ -442,6 +472,10 @@ static PyObject *Core_row(Core *C, PyObject *const *args, Py_ssize_t nargs)
         return NULL;
     }
     PyObject *g = args[2], *lost_i = args[3], *index = args[4], *nan = args[5];
+    if (C->guidance_type == NULL) {
+        PyErr_SetString(PyExc_ValueError, "row: the Core is not initialised");
+        return NULL;
+    }
     if (!PyObject_TypeCheck(g, (PyTypeObject *)C->guidance_type) || !PyList_Check(lost_i) ||
         !PyDict_Check(index)) {
         PyErr_SetString(PyExc_TypeError, "row: (t_s, xi, Guidance, list, dict, nan)");
@@ -589,10 +623,12 @@ static PyTypeObject CoreType = {
     .tp_doc = "The coordination layer's per-update bookkeeping (coordland/coordination.py)",
     .tp_basicsize = sizeof(Core),
     .tp_itemsize = 0,
-    .tp_flags = Py_TPFLAGS_DEFAULT,
+    .tp_flags = Py_TPFLAGS_DEFAULT | Py_TPFLAGS_HAVE_GC,
     .tp_new = PyType_GenericNew,
     .tp_init = (initproc)Core_init,
     .tp_dealloc = (destructor)Core_dealloc,
+    .tp_traverse = (traverseproc)Core_traverse,
+    .tp_clear = (inquiry)Core_clear,
     .tp_methods = Core_methods,
 };
 

@@ -174,3 +174,17 @@ def test_inputs_match_the_runners_lists(seed: int) -> None:
     assert _bits(list(got)) == _bits(list(want))
     assert all(a is b for g, w in zip(got, want, strict=True) for a, b in zip(g, w, strict=True)
                if type(a) is float and not math.isnan(a))  # fmt: skip
+
+
+def test_a_coordinator_with_its_kernel_is_collected() -> None:
+    """The coordinator holds its Core and the Core its coordinator: the garbage collector must
+    free the pair, or every run in a process would keep its coordinator."""
+    import gc
+    import weakref
+
+    c = Coordinator(CoordinationConfig(), ("a", "b", "c"), 1, 0.1)
+    assert c.core is not None
+    ref = weakref.ref(c)
+    del c
+    gc.collect()
+    assert ref() is None
