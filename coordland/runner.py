@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING, Any
 import jsbsim
 import numpy as np
 
+from coordland import coordination as coordination_module
 from coordland import geo
 from coordland import props as P
 from coordland import vehicle as V
@@ -104,6 +105,8 @@ class Flight:
     allocation_step: Any = None
     command: tuple = ()  # the /V/command values of the last controller step
     coordination_encoder: RowEncoder | None = None
+    #: a neighbour's name -> its index in the Coordinator (log_guidance; fixed in a run)
+    coordination_index: dict[str, int] | None = None
     guidance: Guidance | None = None  # the coordination layer's last references (held)
     sense: Callable[[Observation], Observation] | None = None  # sensor model (coordland.hooks)
     thrust_commanded: bool = False  # the controller, not the autothrottle, sets the throttles
@@ -565,13 +568,12 @@ def _control_step(
         else:
             _check_state(f, f.raw, env, log, t_s)
     if coordinator is not None and coordinate:  # at the coordination rate; held in between
-        raws = [f.raw for f in flights]  # a finished vehicle keeps broadcasting its last state
-        guidance = coordinator.step(
-            t_s, [r[V.I_H_AGL] for r in raws], [r[V.I_VC] for r in raws], [r[V.I_X] for r in raws],
-            [r[V.I_VT] for r in raws],
-            [r[V.I_GEAR_H] if f.status == STATUS_FLYING else math.nan for f, r in zip(flights, raws, strict=True)],
-            [r[V.I_VX] for r in raws], [r[V.I_FLARE] > 0.5 for r in raws],
-        )  # fmt: skip
+        # a finished vehicle keeps broadcasting its last state
+        if _coordination_inputs_c is None:
+            inputs = _coordination_inputs(flights)
+        else:  # the same lists (coordland/_coordination.c inputs)
+            inputs = _coordination_inputs_c(flights, _INPUT_INDICES, STATUS_FLYING, math.nan, 0.5)
+        guidance = coordinator.step(t_s, *inputs)
         for f, new in zip(flights, guidance, strict=True):
             f.guidance = new
             if f.status == STATUS_FLYING:
@@ -627,6 +629,24 @@ def _control_step(
             f.tail = _compiled_tail(f, step, log, ctrl_dt)
 
 
+def _coordination_inputs(flights: list[Flight]) -> tuple[list[Any], ...]:
+    """Coordinator.step's inputs after t_s from each flight's last state read: heights, airspeeds,
+    along-track positions, true airspeeds, main-gear heights (NaN once it stopped flying), ground
+    speeds along the lane and the flare flags."""
+    raws = [f.raw for f in flights]
+    return (
+        [r[V.I_H_AGL] for r in raws], [r[V.I_VC] for r in raws], [r[V.I_X] for r in raws],
+        [r[V.I_VT] for r in raws],
+        [r[V.I_GEAR_H] if f.status == STATUS_FLYING else math.nan for f, r in zip(flights, raws, strict=True)],
+        [r[V.I_VX] for r in raws], [r[V.I_FLARE] > 0.5 for r in raws],
+    )  # fmt: skip
+
+
+#: _coordination_inputs in C where the coordination kernel is built, else None
+_coordination_inputs_c = getattr(coordination_module._core_module, "inputs", None)
+_INPUT_INDICES = (V.I_H_AGL, V.I_VC, V.I_X, V.I_VT, V.I_GEAR_H, V.I_VX, V.I_FLARE)
+
+
 def log_guidance(
     log: LogWriter, f: Flight, t_s: float, g: Guidance, coordinator: Coordinator | None
 ) -> None:
@@ -638,26 +658,41 @@ def log_guidance(
     if encoder is None:
         fields: dict[str, type] = {
             "t_s": float, "xi_ft": float, "h_cmd_ft": float, "hdot_cmd_fps": float,
-            "speed_cmd_kts": float, "on_glideslope": bool, "flare_t_td_s": float,
+            "speed_cmd_kts": float, "on_glideslope": bool,
         }  # fmt: skip
         for nb in g.received:
             fields.update({f"{nb}_dropped": bool, f"{nb}_lost": int, f"{nb}_sent_t_s": float, f"{nb}_xi_ft": float,
                            f"{nb}_vc_kts": float, f"{nb}_x_m": float})  # fmt: skip
+        fields["flare_t_td_s"] = float
         encoder = f.coordination_encoder = RowEncoder(fields)  # the keys are fixed in a run
     xi = coordinator.xi_ft[i] if coordinator.xi_ft is not None else math.nan
-    target = g.flare
-    values: list[object] = [t_s, xi, g.h_cmd_ft, g.hdot_cmd_fps, g.speed_cmd_kts, g.on_glideslope]
-    values.append(math.nan if target is None else target.t_td_s)  # not latched (yet): null
-    nan = math.nan
     lost = coordinator.lost[i]
+    if coordinator.core is not None:  # _coordination_values in C (coordland/_coordination.c)
+        index = f.coordination_index
+        if index is None:
+            index = f.coordination_index = {nb: coordinator.names.index(nb) for nb in g.received}
+        values = coordinator.core.row(t_s, xi, g, lost, index, math.nan)
+    else:
+        values = _coordination_values(t_s, xi, g, lost, coordinator.names)
+    target = g.flare
+    values.append(math.nan if target is None else target.t_td_s)  # not latched (yet): null
+    log.message_row(f"/{name}/coordination", t_s, encoder, values, "coordland.Coordination",
+                        COORDINATION_SCHEMA)  # fmt: skip
+
+
+def _coordination_values(
+    t_s: float, xi: float, g: Guidance, lost: list[int], names: tuple[str, ...]
+) -> list[object]:
+    """The values of one /V/coordination row (coordland/_coordination.c ``row``'s reference)."""
+    values: list[object] = [t_s, xi, g.h_cmd_ft, g.hdot_cmd_fps, g.speed_cmd_kts, g.on_glideslope]
+    nan = math.nan
     for nb, msg in g.received.items():
-        n_lost = lost[coordinator.names.index(nb)]
+        n_lost = lost[names.index(nb)]
         if msg is None:
             values += [nb in g.dropped, n_lost, nan, nan, nan, nan]  # nothing received yet: null
         else:
             values += [nb in g.dropped, n_lost, msg.t_s, msg.xi_ft, msg.vc_kts, msg.x_m]
-    log.message_row(f"/{name}/coordination", t_s, encoder, values, "coordland.Coordination",
-                        COORDINATION_SCHEMA)  # fmt: skip
+    return values
 
 
 TELEMETRY_SCHEMA: dict[str, object] = {
