@@ -158,3 +158,40 @@ def test_thrust_stays_through_the_flare(name: str, tmp_path) -> None:  # type: i
             (airborne["flare"] < 0.5) & (airborne["t_s"] > flare["t_s"].iloc[0] - 20.0)
         ]
         assert flare["thrust_lbs"].min() > 0.5 * approach["thrust_lbs"].mean(), vehicle
+
+
+def test_the_fuzzy_damper_has_the_authority_to_stop_a_pitch_oscillation_in_the_flare(
+    tmp_path,  # type: ignore[no-untyped-def]
+) -> None:
+    """The story (seventh session): in `coordland mc --runs 10 --controller fuzzy
+    --wind-max-kts 15 --turbulence 3 --seed 75`, run 2's a1 met a pitch oscillation in the flare
+    (q +12 -> -20 deg/s, θ 7.5 -> -4.5°) and crashed at 12.1 ft/s: the pitch damper's share,
+    k_q q = 0.7 x 20 = 14°, was pinned at its 5° bound. With the bound at 8°
+    (controllers/data/fuzzy_default.json) a1 lands; in calm air the bound is never reached."""
+    import csv
+    import json
+
+    from coordland.cli import main
+
+    shipped = REPO_ROOT / "controllers" / "data" / "fuzzy_default.json"
+    old = json.loads(shipped.read_text())
+    assert old["augmentation"]["damper_limit_deg"] > 5.0
+    old["augmentation"]["damper_limit_deg"] = 5.0
+    old_file = tmp_path / "fuzzy_damper5.json"
+    old_file.write_text(json.dumps(old))
+    a1: dict[str, dict[str, str]] = {}
+    for label, extra in (("shipped", []), ("bound 5", ["--params", str(old_file)])):
+        out = tmp_path / label.replace(" ", "_")
+        code = main(
+            ["mc", "--runs", "3", "--controller", "fuzzy", "--wind-max-kts", "15",
+             "--turbulence", "3", "--workers", "2", "--seed", "75", "--out", str(out),
+             "--no-progress", *extra]
+        )  # fmt: skip
+        assert code in (0, 1)  # 1: a landing outside the criteria
+        with open(out / "mc_runs.csv") as f:
+            rows = [r for r in csv.DictReader(f) if r["run"] == "2" and r["vehicle"] == "a1"]
+        a1[label] = rows[0]
+    assert a1["bound 5"]["landed"] == "False"
+    assert float(a1["bound 5"]["sink_rate_fps"]) > 10.0
+    assert a1["shipped"]["landed"] == "True"
+    assert float(a1["shipped"]["sink_rate_fps"]) < 6.0
