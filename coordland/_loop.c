@@ -1523,6 +1523,12 @@ typedef struct {
     Py_ssize_t i_qbar, i_thrust, i_tvc;
 } Tail;
 
+/* the object fields, in Tail_init's order */
+#define TAIL_FIELDS(T)                                                                    \
+    {&(T)->flight, &(T)->step, &(T)->throttle, &(T)->telemetry, &(T)->message, &(T)->state, \
+     &(T)->command, &(T)->topic, &(T)->schema_name, &(T)->schema, &(T)->name, &(T)->dt}
+
+
 static PyObject *s_allocation_step, *s_thrust_commanded, *s_command, *s_elevator_deg,
     *s_tvc_deg, *s_dcm, *s_thrust_lbs, *s_apply, *s_t_s;
 
@@ -1562,9 +1568,7 @@ static int Tail_init(Tail *T, PyObject *args, PyObject *kwds)
         PyErr_SetString(PyExc_ValueError, "Tail: an index is outside the state");
         return -1;
     }
-    PyObject **fields[] = {&T->flight, &T->step, &T->throttle, &T->telemetry, &T->message, &T->state,
-                           &T->command, &T->topic, &T->schema_name, &T->schema, &T->name,
-                           &T->dt};
+    PyObject **fields[] = TAIL_FIELDS(T);
     PyObject *values[] = {flight, step, throttle, telemetry, message, state, command, topic, schema_name,
                           schema, name, dt};
     for (size_t i = 0; i < sizeof(values) / sizeof(values[0]); i++)
@@ -1575,20 +1579,27 @@ static int Tail_init(Tail *T, PyObject *args, PyObject *kwds)
     return 0;
 }
 
+/* The Tail holds its flight and the flight holds its Tail (Flight.tail): the collector must
+   see that cycle (tp_traverse, tp_clear), or every run's flights, with their vehicles and
+   FDMs, would stay alive in a process that flies many runs (a tuning worker) */
+static int Tail_traverse(Tail *T, visitproc visit, void *arg)
+{
+    PyObject **fields[] = TAIL_FIELDS(T);
+    for (size_t i = 0; i < sizeof(fields) / sizeof(fields[0]); i++) Py_VISIT(*fields[i]);
+    return 0;
+}
+
+static int Tail_clear(Tail *T)
+{
+    PyObject **fields[] = TAIL_FIELDS(T);
+    for (size_t i = 0; i < sizeof(fields) / sizeof(fields[0]); i++) Py_CLEAR(*fields[i]);
+    return 0;
+}
+
 static void Tail_dealloc(Tail *T)
 {
-    Py_XDECREF(T->flight);
-    Py_XDECREF(T->step);
-    Py_XDECREF(T->throttle);
-    Py_XDECREF(T->telemetry);
-    Py_XDECREF(T->message);
-    Py_XDECREF(T->state);
-    Py_XDECREF(T->command);
-    Py_XDECREF(T->topic);
-    Py_XDECREF(T->schema_name);
-    Py_XDECREF(T->schema);
-    Py_XDECREF(T->name);
-    Py_XDECREF(T->dt);
+    PyObject_GC_UnTrack(T);
+    Tail_clear(T);
     Py_TYPE(T)->tp_free((PyObject *)T);
 }
 
@@ -1612,6 +1623,7 @@ static PyObject *Tail_run(Tail *T, PyObject *const *args, Py_ssize_t nargs)
         PyErr_Format(PyExc_TypeError, "run() takes 5 arguments (%zd given)", nargs);
         return NULL;
     }
+    if (T->step == NULL) Py_RETURN_FALSE; /* never initialised, or cleared: the Python path */
     PyObject *cmd = args[0], *t_s = args[1], *raw = args[2], *refs = args[3], *h_ref = args[4];
     Step *S = (Step *)T->step;
     if (check_raw(S, raw) < 0) return NULL;
@@ -1711,7 +1723,9 @@ static PyTypeObject TailType = {
     .tp_doc = "The usual rest of a vehicle's controller step after the controller returned",
     .tp_basicsize = sizeof(Tail),
     .tp_itemsize = 0,
-    .tp_flags = Py_TPFLAGS_DEFAULT,
+    .tp_flags = Py_TPFLAGS_DEFAULT | Py_TPFLAGS_HAVE_GC,
+    .tp_traverse = (traverseproc)Tail_traverse,
+    .tp_clear = (inquiry)Tail_clear,
     .tp_new = PyType_GenericNew,
     .tp_init = (initproc)Tail_init,
     .tp_dealloc = (destructor)Tail_dealloc,

@@ -157,3 +157,30 @@ def test_the_compiled_coordination_flies_the_python_log(
     compiled = _fly(scenario, "baseline", tmp_path / "compiled.mcap")
     monkeypatch.setattr(coordination, "_core", lambda coordinator: None)
     assert _fly(scenario, "baseline", tmp_path / "python.mcap") == compiled
+
+
+def test_a_finished_run_leaves_no_flight_alive(
+    scenario: Scenario, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The story: the compiled Tail holds its flight and the flight holds its Tail
+    (Flight.tail); without tp_traverse the collector could not see that cycle, so every run's
+    three flights, with their vehicles, FDMs and controllers, stayed alive in a process that
+    flies many runs (a tuning worker: 6 of 6 flights alive after two runs)."""
+    import gc
+
+    if runner._loop_module is None:
+        pytest.skip("coordland/_loop.c is not built: no Tail, no cycle")
+    made: list[str] = []
+    real = runner._compiled_tail
+
+    def counted(*args: object) -> object:
+        tail = real(*args)
+        made.append(type(tail).__name__)
+        return tail
+
+    monkeypatch.setattr(runner, "_compiled_tail", counted)
+    for k in range(2):
+        _fly(scenario, "fuzzy", tmp_path / f"run{k}.mcap")
+    assert made == ["Tail"] * 6  # every flight had its compiled Tail
+    gc.collect()
+    assert not [o for o in gc.get_objects() if type(o) is runner.Flight]

@@ -140,12 +140,6 @@ def test_a_subclass_flies_the_python() -> None:
     assert Coordinator(replace(CoordinationConfig(), graph="ring"), ("a", "b"), 1, 0.1).core
 
 
-def test_this_build_has_the_kernel() -> None:
-    """make setup builds it; a missing build would fly the (slower) Python silently but for a
-    warning."""
-    assert coordination._core_module is not None, coordination._core_problem
-
-
 @pytest.mark.parametrize("seed", range(10))
 def test_inputs_match_the_runners_lists(seed: int) -> None:
     """coordland/_coordination.c inputs against runner._coordination_inputs: the same lists of

@@ -84,6 +84,15 @@ def test_this_build_has_the_compiled_kernel() -> None:
     assert runner._loop_module is not None, runner._loop_problem
 
 
+def test_this_build_has_the_compiled_coordination_update() -> None:
+    """make setup builds coordland/_coordination.c; a missing build would fly the (slower)
+    Python silently but for a warning. Here, not in tests/unit/test_coordination_kernel.py,
+    which skips itself where the kernel is missing (so a test there could never fail)."""
+    from coordland import coordination
+
+    assert coordination._core_module is not None, coordination._core_problem
+
+
 class _Log:
     def __init__(self) -> None:
         self.events: list[tuple] = []
@@ -350,3 +359,13 @@ def test_pose_is_the_python_pose() -> None:
             got = runner._loop_module.pose("a1", raw, consts)
             assert len(got) == 7 and got[0] == "a1"
             assert all(_same(a, b) for a, b in zip(want[1:], got[1:], strict=True)), (want, got)
+
+
+def test_a_tail_never_initialised_declines() -> None:
+    """A Tail the collector cleared (its fields released to break the flight <-> Tail cycle),
+    or one never initialised, hands the step back to the Python lines instead of reading NULL."""
+    loop = runner._loop_module
+    if loop is None:
+        pytest.skip("coordland/_loop.c is not built")
+    tail = loop.Tail.__new__(loop.Tail)
+    assert tail.run(None, 0.0, [], None, 0.0) is False
