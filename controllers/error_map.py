@@ -45,7 +45,7 @@ _loop_module, _loop_problem = compiled.load_loop()
 
 LIMIT_DEG = 20.0  # paper Table 2
 #: The named augmentations, in the order they are applied and logged.
-AUGMENTATIONS: tuple[str, ...] = ("damper", "integral", "alpha_filter")
+AUGMENTATIONS: tuple[str, ...] = ("damper", "integral", "alpha_filter", "lift")
 
 
 def parse_augmentation(text: str) -> tuple[str, ...]:
@@ -75,6 +75,8 @@ class Augmentation:
     ki_deg_per_ft: float = 0.05  # integral: elevator deg per ft of accumulated ḣ error
     integral_limit_deg: float = 5.0  # bound of the integral's elevator share
     alpha_tau_s: float = 2.0  # alpha_filter: α_d = α low-passed with this time constant
+    lift_tau_s: float = 3.0  # lift: dynamic pressure low-passed with this; the reference
+    lift_gain: float = 1.0  # lift: share of the lift change the α reference offsets
 
     def __post_init__(self) -> None:
         bad = [a for a in self.enabled if a not in AUGMENTATIONS]
@@ -144,6 +146,9 @@ class ErrorMapController(ABC):
         self._alpha_filter, self._damper, self._integral = (
             k.on("alpha_filter"), k.on("damper"), k.on("integral")
         )  # fmt: skip
+        self._lift = k.on("lift")
+        self.qbar_ref_psf: float | None = None
+        self._alpha0_deg = -math.degrees(model.coeff("CL0") / model.coeff("CL_alpha"))
         self._kernel = self._make_kernel()
 
     def _make_kernel(self) -> Any:
@@ -158,6 +163,7 @@ class ErrorMapController(ABC):
                  k.alpha_tau_s)  # fmt: skip
         if (
             _loop_module is None
+            or self._lift
             or fn is None
             or type(self)._extra is not ErrorMapController._extra
             or not all(type(g) is float for g in gains)
@@ -187,6 +193,13 @@ class ErrorMapController(ABC):
         if self._alpha_filter:  # reference filter: the α input damps fast α excursions only
             a = self.alpha_ref_deg if self.alpha_ref_deg is not None else refs.alpha_d_deg
             alpha_d = self.alpha_ref_deg = a + (obs.alpha_deg - a) * dt / (k.alpha_tau_s + dt)
+        lift = 0.0
+        if self._lift:  # hold the lift through a change of dynamic pressure (a horizontal gust)
+            qb = max(obs.qbar_psf, 1.0)
+            r = self.qbar_ref_psf if self.qbar_ref_psf is not None else qb
+            r = self.qbar_ref_psf = r + (qb - r) * dt / (k.lift_tau_s + dt)
+            lift = k.lift_gain * (refs.alpha_d_deg - self._alpha0_deg) * (r / qb - 1.0)
+            alpha_d += lift
         e = (
             obs.alpha_deg - alpha_d,
             obs.gamma_deg - refs.gamma_d_deg,
@@ -210,6 +223,8 @@ class ErrorMapController(ABC):
         tel["u_tvc_deg"], tel["u_elevator_deg"] = u[0], u[1]
         tel["integral_deg"] = self.integral_deg
         tel["damper_deg"], tel["alpha_d_deg"] = damper, alpha_d
+        if self._lift:
+            tel["lift_alpha_deg"] = lift
         tel["trim_elevator_deg"] = self.trim_elevator_deg
         return new_command(elevator, tvc, None, None)
 
