@@ -22,10 +22,18 @@ the fuzzy parameter file):
     slow integral of e_ḣ, δe += k_i ∫e_ḣ dt, bounded by ``integral_limit_deg``;
 ``alpha_filter``
     reference filter: α_d is α low-passed with ``alpha_tau_s`` instead of the trim α, so the
-    α input acts on fast α excursions only.
+    α input acts on fast α excursions only;
+``lift``
+    lift hold through a change of dynamic pressure (a horizontal gust): α_d is offset by
+    ``lift_gain`` (α_ref - α_0)(q̄_ref / q̄ - 1), with α_ref the reference α the guidance gives
+    (trim), α_0 the aircraft XML's zero-lift α (-CL0 / CL_alpha) and q̄_ref the dynamic
+    pressure low-passed with ``lift_tau_s``; the offset is bounded by ``lift_limit_deg``. A gust that raises q̄ by 10 % asks for about
+    0.8 deg less α at once, so the lift, and with it ḣ, does not follow the gust while the path
+    loops catch up.
 
 Each step's telemetry logs every part's share (``damper_deg``, ``integral_deg``,
-``alpha_d_deg``), zero when the part is off, so an ablation reads each share from the log.
+``alpha_d_deg``, ``lift_alpha_deg``), zero when the part is off, so an ablation reads each share
+from the log.
 """
 
 from __future__ import annotations
@@ -75,8 +83,9 @@ class Augmentation:
     ki_deg_per_ft: float = 0.05  # integral: elevator deg per ft of accumulated ḣ error
     integral_limit_deg: float = 5.0  # bound of the integral's elevator share
     alpha_tau_s: float = 2.0  # alpha_filter: α_d = α low-passed with this time constant
-    lift_tau_s: float = 3.0  # lift: dynamic pressure low-passed with this; the reference
-    lift_gain: float = 1.0  # lift: share of the lift change the α reference offsets
+    lift_tau_s: float = 3.0  # lift: q̄_ref = q̄ low-passed with this time constant
+    lift_gain: float = 1.0  # lift: share of the lift change the α offset cancels (1: all)
+    lift_limit_deg: float = 5.0  # bound of the lift's α offset (a 55 % change of q̄ reaches it)
 
     def __post_init__(self) -> None:
         bad = [a for a in self.enabled if a not in AUGMENTATIONS]
@@ -85,7 +94,8 @@ class Augmentation:
                 f"augmentation: enabled must list distinct names of {', '.join(AUGMENTATIONS)},"
                 f" got {list(self.enabled)}"
             )
-        for name in ("kq_deg_per_dps", "damper_limit_deg", "ki_deg_per_ft", "integral_limit_deg"):
+        for name in ("kq_deg_per_dps", "damper_limit_deg", "ki_deg_per_ft", "integral_limit_deg",
+                     "lift_gain", "lift_limit_deg"):  # fmt: skip
             v = getattr(self, name)
             if (
                 isinstance(v, bool)
@@ -94,9 +104,15 @@ class Augmentation:
                 or v < 0
             ):
                 raise InputError(f"augmentation: {name} must be a finite number >= 0, got {v!r}")
-        v = self.alpha_tau_s
-        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v) or v <= 0:
-            raise InputError(f"augmentation: alpha_tau_s must be a finite number > 0, got {v!r}")
+        for name in ("alpha_tau_s", "lift_tau_s"):
+            v = getattr(self, name)
+            if (
+                isinstance(v, bool)
+                or not isinstance(v, int | float)
+                or not math.isfinite(v)
+                or v <= 0
+            ):
+                raise InputError(f"augmentation: {name} must be a finite number > 0, got {v!r}")
 
     def with_enabled(self, enabled: tuple[str, ...]) -> Augmentation:
         return replace(self, enabled=tuple(a for a in AUGMENTATIONS if a in enabled))
@@ -148,7 +164,10 @@ class ErrorMapController(ABC):
         )  # fmt: skip
         self._lift = k.on("lift")
         self.qbar_ref_psf: float | None = None
-        self._alpha0_deg = -math.degrees(model.coeff("CL0") / model.coeff("CL_alpha"))
+        #: the zero-lift α of the aircraft XML (CL = CL0 + CL_alpha α), read where lift flies
+        self._alpha0_deg = (
+            -math.degrees(model.coeff("CL0") / model.coeff("CL_alpha")) if self._lift else 0.0
+        )
         self._kernel = self._make_kernel()
 
     def _make_kernel(self) -> Any:
@@ -160,18 +179,19 @@ class ErrorMapController(ABC):
         fn = self._pure_map()
         k = self.augmentation
         gains = (k.kq_deg_per_dps, k.damper_limit_deg, k.ki_deg_per_ft, k.integral_limit_deg,
-                 k.alpha_tau_s)  # fmt: skip
+                 k.alpha_tau_s, self._alpha0_deg, k.lift_gain, k.lift_tau_s,
+                 k.lift_limit_deg)  # fmt: skip
         if (
             _loop_module is None
-            or self._lift
             or fn is None
             or type(self)._extra is not ErrorMapController._extra
             or not all(type(g) is float for g in gains)
         ):
             return None
         return _loop_module.ErrorMap(
-            fn, new_command, self._alpha_filter, self._damper, self._integral, *gains
-        )
+            fn, new_command, self._alpha_filter, self._damper, self._integral, *gains[:5],
+            self._lift, *gains[5:],
+        )  # fmt: skip
 
     def step(self, obs: Observation) -> PitchCommand:
         kernel = self._kernel
@@ -199,6 +219,7 @@ class ErrorMapController(ABC):
             r = self.qbar_ref_psf if self.qbar_ref_psf is not None else qb
             r = self.qbar_ref_psf = r + (qb - r) * dt / (k.lift_tau_s + dt)
             lift = k.lift_gain * (refs.alpha_d_deg - self._alpha0_deg) * (r / qb - 1.0)
+            lift = max(-k.lift_limit_deg, min(k.lift_limit_deg, lift))
             alpha_d += lift
         e = (
             obs.alpha_deg - alpha_d,
@@ -223,8 +244,7 @@ class ErrorMapController(ABC):
         tel["u_tvc_deg"], tel["u_elevator_deg"] = u[0], u[1]
         tel["integral_deg"] = self.integral_deg
         tel["damper_deg"], tel["alpha_d_deg"] = damper, alpha_d
-        if self._lift:
-            tel["lift_alpha_deg"] = lift
+        tel["lift_alpha_deg"] = lift
         tel["trim_elevator_deg"] = self.trim_elevator_deg
         return new_command(elevator, tvc, None, None)
 

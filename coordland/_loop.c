@@ -40,7 +40,7 @@
 #include <string.h>
 #include <structmember.h>
 
-#define KERNEL_VERSION 6
+#define KERNEL_VERSION 7
 #define MAX_FIELDS 64
 
 /* kinds of a field's source */
@@ -1155,12 +1155,14 @@ static PyTypeObject AppenderType = {
 };
 
 /* ErrorMap(map, new_command, alpha_filter, damper, integral, kq_deg_per_dps, damper_limit_deg,
-   ki_deg_per_ft, integral_limit_deg, alpha_tau_s): ErrorMapController.step
+   ki_deg_per_ft, integral_limit_deg, alpha_tau_s, lift, alpha0_deg, lift_gain, lift_tau_s,
+   lift_limit_deg):
+   ErrorMapController.step
    (controllers/error_map.py) after its first step and off the wheels, for a controller whose
    map is the pure callable ``map`` and which blends nothing in (_extra is the base's). The
    gains are the Augmentation's (exact floats, checked by the caller); the flags say which
    loops fly. .step(ctrl, obs) reads the Observation and its References, reads and writes the
-   controller's alpha_ref_deg and integral_deg, fills ctrl._tel in place with the same keys in
+   controller's alpha_ref_deg, qbar_ref_psf and integral_deg, fills ctrl._tel in place with the same keys in
    the same order, and returns new_command(elevator, tvc, None, None): the Python step's
    operations in its order (max/min as Python's: the first argument unless the second compares
    past it), so the same bits (of a NaN result, the payload and sign may differ: the compiler
@@ -1170,14 +1172,16 @@ static PyTypeObject AppenderType = {
 typedef struct {
     PyObject_HEAD
     PyObject *map, *new_command;
-    int alpha_filter, damper, integral;
-    double kq, damper_limit, ki, integral_limit, alpha_tau;
+    int alpha_filter, damper, integral, lift;
+    double kq, damper_limit, ki, integral_limit, alpha_tau, alpha0, lift_gain, lift_tau,
+        lift_limit;
 } ErrorMap;
 
 static PyObject *s_refs, *s_dt_s, *s_alpha_deg, *s_gamma_deg, *s_hdot_fps, *s_q_dps,
     *s_alpha_d_deg, *s_gamma_d_deg, *s_hdot_d_fps, *s_alpha_ref_deg, *s_integral_deg,
     *s_trim_elevator_deg, *s_tel, *t_on_ground, *t_e_alpha, *t_e_gamma, *t_e_hdot, *t_u_tvc,
-    *t_u_elev, *t_integral, *t_damper, *t_alpha_d, *t_trim;
+    *t_u_elev, *t_integral, *t_damper, *t_alpha_d, *t_trim, *s_qbar_psf, *s_qbar_ref_psf,
+    *t_lift;
 
 static int intern_error_map_names(void)
 {
@@ -1191,7 +1195,8 @@ static int intern_error_map_names(void)
         {&t_e_gamma, "e_gamma_deg"}, {&t_e_hdot, "e_hdot_fps"}, {&t_u_tvc, "u_tvc_deg"},
         {&t_u_elev, "u_elevator_deg"}, {&t_integral, "integral_deg"},
         {&t_damper, "damper_deg"}, {&t_alpha_d, "alpha_d_deg"},
-        {&t_trim, "trim_elevator_deg"},
+        {&t_trim, "trim_elevator_deg"}, {&s_qbar_psf, "qbar_psf"},
+        {&s_qbar_ref_psf, "qbar_ref_psf"}, {&t_lift, "lift_alpha_deg"},
     };
     for (size_t i = 0; i < sizeof names / sizeof names[0]; i++) {
         *names[i].slot = PyUnicode_InternFromString(names[i].text);
@@ -1203,14 +1208,14 @@ static int intern_error_map_names(void)
 static int ErrorMap_init(ErrorMap *E, PyObject *args, PyObject *kwds)
 {
     PyObject *map, *new_command;
-    int af, dm, ig;
-    double kq, dl, ki, il, tau;
+    int af, dm, ig, lf;
+    double kq, dl, ki, il, tau, a0, lg, lt, ll;
     if (kwds != NULL && PyDict_GET_SIZE(kwds)) {
         PyErr_SetString(PyExc_TypeError, "ErrorMap takes positional arguments only");
         return -1;
     }
-    if (!PyArg_ParseTuple(args, "OOpppddddd", &map, &new_command, &af, &dm, &ig, &kq, &dl, &ki,
-                          &il, &tau))
+    if (!PyArg_ParseTuple(args, "OOpppdddddpdddd", &map, &new_command, &af, &dm, &ig, &kq, &dl,
+                          &ki, &il, &tau, &lf, &a0, &lg, &lt, &ll))
         return -1;
     Py_XSETREF(E->map, Py_NewRef(map));
     Py_XSETREF(E->new_command, Py_NewRef(new_command));
@@ -1222,6 +1227,11 @@ static int ErrorMap_init(ErrorMap *E, PyObject *args, PyObject *kwds)
     E->ki = ki;
     E->integral_limit = il;
     E->alpha_tau = tau;
+    E->lift = lf;
+    E->alpha0 = a0;
+    E->lift_gain = lg;
+    E->lift_tau = lt;
+    E->lift_limit = ll;
     return 0;
 }
 
@@ -1265,8 +1275,9 @@ static PyObject *ErrorMap_step(ErrorMap *E, PyObject *const *args, Py_ssize_t na
     PyObject *ctrl = args[0], *obs = args[1];
     PyObject *refs = NULL, *trim = NULL, *tel = NULL, *u = NULL, *result = NULL;
     PyObject *o_alpha_d = NULL, *o_integral = NULL, *o_damper = NULL, *o_e[3] = {NULL, NULL, NULL};
-    PyObject *o_elev = NULL, *args3[3];
+    PyObject *o_elev = NULL, *args3[3], *o_alpha_ref = NULL, *o_qref = NULL, *o_lift = NULL;
     double dt, alpha, gamma, hdot, q = 0.0, ad, gd, hd, a_ref = 0.0, integral, trim_v;
+    double qbar = 0.0, q_ref = 0.0;
     int taken;
 #define TAKE(obj, name, out, keep)                                                             \
     do {                                                                                       \
@@ -1281,7 +1292,8 @@ static PyObject *ErrorMap_step(ErrorMap *E, PyObject *const *args, Py_ssize_t na
     TAKE(obs, s_gamma_deg, &gamma, NULL);
     TAKE(obs, s_hdot_fps, &hdot, NULL);
     if (E->damper) TAKE(obs, s_q_dps, &q, NULL);
-    TAKE(refs, s_alpha_d_deg, &ad, E->alpha_filter ? NULL : &o_alpha_d);
+    if (E->lift) TAKE(obs, s_qbar_psf, &qbar, NULL);
+    TAKE(refs, s_alpha_d_deg, &ad, (E->alpha_filter || E->lift) ? NULL : &o_alpha_d);
     TAKE(refs, s_gamma_d_deg, &gd, NULL);
     TAKE(refs, s_hdot_d_fps, &hd, NULL);
     TAKE(ctrl, s_trim_elevator_deg, &trim_v, &trim);
@@ -1297,15 +1309,40 @@ static PyObject *ErrorMap_step(ErrorMap *E, PyObject *const *args, Py_ssize_t na
         }
         Py_DECREF(a);
     }
+    const double qb = 1.0 > qbar ? 1.0 : qbar; /* max(obs.qbar_psf, 1.0) */
+    if (E->lift) {
+        PyObject *r = PyObject_GetAttr(ctrl, s_qbar_ref_psf);
+        if (r == NULL) goto done;
+        if (r == Py_None) q_ref = qb;
+        else if (PyFloat_CheckExact(r)) q_ref = PyFloat_AS_DOUBLE(r);
+        else {
+            Py_DECREF(r);
+            goto not_taken;
+        }
+        Py_DECREF(r);
+    }
     tel = PyObject_GetAttr(ctrl, s_tel);
     if (tel == NULL) goto done;
     if (!PyDict_CheckExact(tel)) goto not_taken;
     double alpha_d = ad;
     if (E->alpha_filter) {
         alpha_d = a_ref + (alpha - a_ref) * dt / (E->alpha_tau + dt);
-        o_alpha_d = PyFloat_FromDouble(alpha_d);
-        if (o_alpha_d == NULL) goto done;
+        o_alpha_ref = PyFloat_FromDouble(alpha_d);
+        if (o_alpha_ref == NULL) goto done;
     }
+    double lift = 0.0;
+    if (E->lift) { /* hold the lift through a change of dynamic pressure (a horizontal gust) */
+        q_ref = q_ref + (qb - q_ref) * dt / (E->lift_tau + dt);
+        lift = bound(E->lift_limit, E->lift_gain * (ad - E->alpha0) * (q_ref / qb - 1.0));
+        alpha_d += lift;
+        o_qref = PyFloat_FromDouble(q_ref);
+        if (o_qref == NULL) goto done;
+    }
+    o_lift = PyFloat_FromDouble(lift);
+    if (o_lift == NULL) goto done;
+    if (E->lift) o_alpha_d = PyFloat_FromDouble(alpha_d);
+    else if (E->alpha_filter) o_alpha_d = Py_NewRef(o_alpha_ref);
+    if (o_alpha_d == NULL) goto done;
     const double e[3] = {alpha - alpha_d, gamma - gd, hdot - hd};
     for (int i = 0; i < 3; i++) {
         o_e[i] = PyFloat_FromDouble(e[i]);
@@ -1318,7 +1355,8 @@ static PyObject *ErrorMap_step(ErrorMap *E, PyObject *const *args, Py_ssize_t na
         !PyFloat_CheckExact(PyTuple_GET_ITEM(u, 0)) || !PyFloat_CheckExact(PyTuple_GET_ITEM(u, 1)))
         goto not_taken; /* nothing written yet: the Python step runs (the map is pure) */
     /* from here on, the Python step's writes */
-    if (E->alpha_filter && PyObject_SetAttr(ctrl, s_alpha_ref_deg, o_alpha_d) < 0) goto done;
+    if (E->alpha_filter && PyObject_SetAttr(ctrl, s_alpha_ref_deg, o_alpha_ref) < 0) goto done;
+    if (E->lift && PyObject_SetAttr(ctrl, s_qbar_ref_psf, o_qref) < 0) goto done;
     double damper = 0.0;
     if (E->damper) damper = bound(E->damper_limit, E->kq * q);
     o_damper = PyFloat_FromDouble(damper);
@@ -1337,7 +1375,9 @@ static PyObject *ErrorMap_step(ErrorMap *E, PyObject *const *args, Py_ssize_t na
         PyDict_SetItem(tel, t_e_hdot, o_e[2]) < 0 || PyDict_SetItem(tel, t_u_tvc, tvc) < 0 ||
         PyDict_SetItem(tel, t_u_elev, u1) < 0 || PyDict_SetItem(tel, t_integral, o_integral) < 0 ||
         PyDict_SetItem(tel, t_damper, o_damper) < 0 ||
-        PyDict_SetItem(tel, t_alpha_d, o_alpha_d) < 0 || PyDict_SetItem(tel, t_trim, trim) < 0)
+        PyDict_SetItem(tel, t_alpha_d, o_alpha_d) < 0 ||
+        PyDict_SetItem(tel, t_lift, o_lift) < 0 ||
+        PyDict_SetItem(tel, t_trim, trim) < 0)
         goto done;
     PyObject *cargs[4] = {o_elev, tvc, Py_None, Py_None};
     result = PyObject_Vectorcall(E->new_command, cargs, 4, NULL);
@@ -1351,6 +1391,9 @@ done:
     Py_XDECREF(tel);
     Py_XDECREF(u);
     Py_XDECREF(o_alpha_d);
+    Py_XDECREF(o_alpha_ref);
+    Py_XDECREF(o_qref);
+    Py_XDECREF(o_lift);
     Py_XDECREF(o_integral);
     Py_XDECREF(o_damper);
     Py_XDECREF(o_elev);

@@ -211,7 +211,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--augmentation", type=_augmentation, default=None, metavar="none|NAME[,NAME...]",
         help="helper loops of fuzzy/rmnc around the map: none, all, or damper, integral, "
-        "alpha_filter (default: the parameter file's augmentation block; none without "
+        "alpha_filter, lift (default: the parameter file's augmentation block; none without "
         "--params flies the map's own shipped gains, controllers/data/fuzzy_bare.json and "
         "rmnc_bare.json)",
     )  # fmt: skip

@@ -81,9 +81,6 @@ class CoordinationConfig:
     #: the lead grows from 0 at flare entry to flare_lead_s over this time (0: at once), so
     #: the command is continuous at entry instead of stepping by the lead's share
     flare_lead_ramp_s: float = 0.0
-    flare_k_h_high_per_s: float = 0.0
-    flare_k_low_ft: float = 0.0
-    flare_k_high_ft: float = 0.0
     #: a neighbour's touchdown time further than this from the own prediction is not counted
     #: (a vehicle with a failed actuator, off its schedule or down, must not drag the team)
     flare_accept_s: float = 3.0
@@ -215,9 +212,6 @@ class FlareTarget:
     lead_s: float
     entry_t_s: float = -math.inf  # when this vehicle latched (flare entry), s
     lead_ramp_s: float = 0.0
-    k_h_high_per_s: float = 0.0
-    k_low_ft: float = 0.0
-    k_high_ft: float = 0.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -428,7 +422,6 @@ class Coordinator:
         return FlareTarget(
             t_td, tau, cfg.flare_sink_td_fps, cfg.flare_k_h_per_s,
             cfg.flare_max_sink_fps, cfg.flare_lead_s, t_s, cfg.flare_lead_ramp_s,
-            cfg.flare_k_h_high_per_s, cfg.flare_k_low_ft, cfg.flare_k_high_ft,
         )  # fmt: skip
 
 

@@ -94,9 +94,6 @@ def flare_command(
     lead_s: float = 0.0,
     entry_t_s: float = -math.inf,
     lead_ramp_s: float = 0.0,
-    k_h_high_per_s: float = 0.0,
-    k_low_ft: float = 0.0,
-    k_high_ft: float = 0.0,
 ) -> tuple[float, float]:
     """(altitude-rate command, height reference H(s)) of the coordinated flare at time t: the
     command of :func:`flare_hdot_cmd` and the reference it was formed from (logged as
@@ -107,11 +104,7 @@ def flare_command(
     h_ref = flare_reference(s, tau_s, sink_td_fps)[0]
     hdot_ref = flare_reference(s - lead_s, tau_s, sink_td_fps)[1]
     h = max(0.0, gear_h_ft)
-    k = k_h_per_s
-    if k_h_high_per_s > 0.0:  # a stiffer height loop above k_high_ft, blended down to k_low_ft
-        w = 1.0 if h >= k_high_ft else max(0.0, (h - k_low_ft) / max(1e-9, k_high_ft - k_low_ft))
-        k += w * (k_h_high_per_s - k_h_per_s)
-    cmd = hdot_ref + k * (h_ref - h)
+    cmd = hdot_ref + k_h_per_s * (h_ref - h)
     return max(-(max_sink_fps + h / tau_s), min(0.0, cmd)), h_ref
 
 

@@ -170,7 +170,7 @@ def coordinated_flare(raw: list[float], target: FlareTarget) -> tuple[float, flo
     return flare_command(
         raw[V.I_T], target.t_td_s, raw[V.I_GEAR_H], target.tau_s, target.sink_td_fps,
         target.k_h_per_s, target.max_sink_fps, target.lead_s, target.entry_t_s,
-        target.lead_ramp_s, target.k_h_high_per_s, target.k_low_ft, target.k_high_ft,
+        target.lead_ramp_s,
     )  # fmt: skip
 
 

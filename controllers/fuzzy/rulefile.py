@@ -222,7 +222,7 @@ def spec_from_dict(data: Any, origin: str = "<dict>") -> FuzzySpec:
 
 _AUGMENTATION_NUMBERS = (
     "kq_deg_per_dps", "damper_limit_deg", "ki_deg_per_ft", "integral_limit_deg", "alpha_tau_s",
-    "lift_tau_s", "lift_gain",
+    "lift_tau_s", "lift_gain", "lift_limit_deg",
 )  # fmt: skip
 
 

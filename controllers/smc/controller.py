@@ -111,11 +111,6 @@ class SmcParams:
     #: cascade as everywhere else; docs/controllers.md, "The SMC's flare loop").
     flare_gamma_direct: bool = False
     flare_gamma_gain: float = 2.0
-    #: Lift hold through a change of dynamic pressure (a horizontal gust): the α surface's
-    #: target is α_c + lift_gain (α_c - α_0)(q̄_ref / q̄ - 1), q̄_ref the dynamic pressure
-    #: low-passed with ``lift_tau_s``, α_0 the zero-lift α of the aircraft XML. 0: off.
-    lift_gain: float = 0.0
-    lift_tau_s: float = 3.0
 
     NINE: ClassVar[tuple[str, ...]] = (
         "lambda_gamma_per_s", "lambda_alpha_per_s", "lambda_hdot_per_s",
@@ -140,10 +135,6 @@ class SmcParams:
                 raise InputError(
                     f"sliding-mode parameter {f.name} must be a finite number, got {value!r}"
                 )
-            if f.name == "lift_gain":
-                if value < 0:
-                    raise InputError(f"sliding-mode parameter lift_gain must be >= 0, got {value!r}")
-                continue
             if f.name not in ("alpha_min_deg", "alpha_max_deg") and value <= 0:
                 raise InputError(f"sliding-mode parameter {f.name} must be > 0, got {value!r}")
         if not self.alpha_min_deg < self.alpha_max_deg:
@@ -220,8 +211,6 @@ class SlidingModeController:
         self.alpha_c_deg: float | None = None
         self.f0_lbs: float | None = None
         self._b_checked = False  # the effectiveness inputs were validated once (first step)
-        self.qbar_ref_psf: float | None = None
-        self._alpha0_deg = -math.degrees(model.coeff("CL0") / self._cl_alpha)
         self._tel = {}
         self._kernel = self._make_kernel()
         self._in_kernel = False
@@ -251,12 +240,7 @@ class SlidingModeController:
             self._tel = {**self._tel, "on_ground": True}
             return PitchCommand(None, None)
         kernel = self._kernel
-        if (
-            kernel is not None
-            and self._b_checked
-            and not (self._gamma_direct and obs.refs.flare)
-            and self.p.lift_gain == 0.0
-        ):
+        if kernel is not None and self._b_checked and not (self._gamma_direct and obs.refs.flare):
             # the compiled form of the unchecked branch below, the same bits
             # (tests/unit/test_smc_kernel.py); None where that branch would not be taken
             if not self._in_kernel:
@@ -349,12 +333,7 @@ class SlidingModeController:
         q_dps = obs.q_dps
         alpha_dot = q_dps - gamma_dot
         de_a = alpha_dot - alpha_c_dot
-        lift = 0.0
-        if p.lift_gain > 0.0:  # hold the lift through a change of dynamic pressure
-            r = self.qbar_ref_psf if self.qbar_ref_psf is not None else qbar
-            r = self.qbar_ref_psf = r + (qbar - r) * dt / (p.lift_tau_s + dt)
-            lift = p.lift_gain * (alpha_c - self._alpha0_deg) * (r / qbar - 1.0)
-        s_a = de_a + p.lambda_alpha_per_s * (alpha - alpha_c - lift)
+        s_a = de_a + p.lambda_alpha_per_s * (alpha - alpha_c)
         alpha_ddot = -p.lambda_alpha_per_s * de_a - p.epsilon_alpha_dps2 * math.tanh(
             s_a / p.delta_alpha_dps
         )

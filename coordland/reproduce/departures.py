@@ -43,6 +43,10 @@ def _fuzzy_loop(fuzzy: Path | None) -> str:
     if a is not None and "alpha_filter" in a.enabled:
         parts.append(f"α reference filter (α_d = α low-passed, τ = {_g(a.alpha_tau_s)} s, "
                      "instead of the trim α)")  # fmt: skip
+    if a is not None and "lift" in a.enabled:
+        parts.append(f"lift hold (α_d offset by {_g(a.lift_gain)}·(α_trim − α_0)(q̄_ref/q̄ − 1), "
+                     f"q̄_ref = q̄ low-passed, τ = {_g(a.lift_tau_s)} s, bounded to "
+                     f"±{_g(a.lift_limit_deg)}°)")  # fmt: skip
     helpers = "; ".join(parts) if parts else "none (the map alone)"
     return (f"map input gains (e_α, e_γ, e_ḣ) = ({gin}), output gains (δT, δe) = ({gout}); "
             f"augmentation: {helpers}")  # fmt: skip

@@ -160,6 +160,38 @@ def test_thrust_stays_through_the_flare(name: str, tmp_path) -> None:  # type: i
         assert flare["thrust_lbs"].min() > 0.5 * approach["thrust_lbs"].mean(), vehicle
 
 
+def _fuzzy_file(tmp_path, name: str, **augmentation: object):  # type: ignore[no-untyped-def]
+    """The shipped fuzzy parameter file with its augmentation block changed, written to tmp."""
+    import json
+
+    data = json.loads((REPO_ROOT / "controllers" / "data" / "fuzzy_default.json").read_text())
+    data["augmentation"].update(augmentation)
+    path = tmp_path / f"{name}.json"
+    path.write_text(json.dumps(data))
+    return path
+
+
+def _mc_row(tmp_path, label: str, seed: int, runs: int, run: int, vehicle: str,  # type: ignore[no-untyped-def]
+            params=None) -> dict[str, str]:  # fmt: skip
+    """One vehicle's row of `coordland mc --runs RUNS --controller fuzzy --wind-max-kts 15
+    --turbulence 3 --workers 2 --seed SEED` (issue 8's campaign, its first RUNS runs)."""
+    import csv
+
+    from coordland.cli import main
+
+    out = tmp_path / label
+    extra = [] if params is None else ["--params", str(params)]
+    code = main(
+        ["mc", "--runs", str(runs), "--controller", "fuzzy", "--wind-max-kts", "15",
+         "--turbulence", "3", "--workers", "2", "--seed", str(seed), "--out", str(out),
+         "--no-progress", *extra]
+    )  # fmt: skip
+    assert code in (0, 1)  # 1: a landing outside the criteria
+    with open(out / "mc_runs.csv") as f:
+        rows = [r for r in csv.DictReader(f) if r["run"] == str(run) and r["vehicle"] == vehicle]
+    return rows[0]
+
+
 def test_the_fuzzy_damper_has_the_authority_to_stop_a_pitch_oscillation_in_the_flare(
     tmp_path,  # type: ignore[no-untyped-def]
 ) -> None:
@@ -167,31 +199,28 @@ def test_the_fuzzy_damper_has_the_authority_to_stop_a_pitch_oscillation_in_the_f
     --wind-max-kts 15 --turbulence 3 --seed 75`, run 2's a1 met a pitch oscillation in the flare
     (q +12 -> -20 deg/s, θ 7.5 -> -4.5°) and crashed at 12.1 ft/s: the pitch damper's share,
     k_q q = 0.7 x 20 = 14°, was pinned at its 5° bound. With the bound at 8°
-    (controllers/data/fuzzy_default.json) a1 lands; in calm air the bound is never reached."""
-    import csv
-    import json
+    (controllers/data/fuzzy_default.json) a1 lands; in calm air the bound is never reached.
+    Both arms fly without the lift loop, which came later (eighth session) and lands this
+    draw with either bound."""
+    no_lift = ["damper", "integral", "alpha_filter"]
+    shipped = _fuzzy_file(tmp_path, "no_lift", enabled=no_lift)
+    old = _fuzzy_file(tmp_path, "damper5", enabled=no_lift, damper_limit_deg=5.0)
+    bound5 = _mc_row(tmp_path, "bound5", 75, 3, 2, "a1", old)
+    bound8 = _mc_row(tmp_path, "bound8", 75, 3, 2, "a1", shipped)
+    assert bound5["landed"] == "False" and float(bound5["sink_rate_fps"]) > 10.0
+    assert bound8["landed"] == "True" and float(bound8["sink_rate_fps"]) < 6.0
 
-    from coordland.cli import main
 
-    shipped = REPO_ROOT / "controllers" / "data" / "fuzzy_default.json"
-    old = json.loads(shipped.read_text())
-    assert old["augmentation"]["damper_limit_deg"] > 5.0
-    old["augmentation"]["damper_limit_deg"] = 5.0
-    old_file = tmp_path / "fuzzy_damper5.json"
-    old_file.write_text(json.dumps(old))
-    a1: dict[str, dict[str, str]] = {}
-    for label, extra in (("shipped", []), ("bound 5", ["--params", str(old_file)])):
-        out = tmp_path / label.replace(" ", "_")
-        code = main(
-            ["mc", "--runs", "3", "--controller", "fuzzy", "--wind-max-kts", "15",
-             "--turbulence", "3", "--workers", "2", "--seed", "75", "--out", str(out),
-             "--no-progress", *extra]
-        )  # fmt: skip
-        assert code in (0, 1)  # 1: a landing outside the criteria
-        with open(out / "mc_runs.csv") as f:
-            rows = [r for r in csv.DictReader(f) if r["run"] == "2" and r["vehicle"] == "a1"]
-        a1[label] = rows[0]
-    assert a1["bound 5"]["landed"] == "False"
-    assert float(a1["bound 5"]["sink_rate_fps"]) > 10.0
-    assert a1["shipped"]["landed"] == "True"
-    assert float(a1["shipped"]["sink_rate_fps"]) < 6.0
+def test_the_lift_loop_holds_the_lift_through_a_horizontal_gust_in_the_flare(
+    tmp_path,  # type: ignore[no-untyped-def]
+) -> None:
+    """The story (eighth session): in the same campaign with `--seed 84`, run 3's a2 floated
+    for 2 s in the flare as a gust raised its airspeed from 115 to 124 kt, fell 2.4 ft behind
+    its profile, and when the gust reversed (120 -> 107 kt in 0.6 s) it sank to 7.1 ft/s at
+    touchdown. The lift loop (augmentation ``lift``: α_d offset by (α_trim - α_0)(q̄_ref / q̄ - 1))
+    keeps the lift, and so the sink rate, from following the airspeed; a2 lands below 6 ft/s."""
+    no_lift = _fuzzy_file(tmp_path, "no_lift", enabled=["damper", "integral", "alpha_filter"])
+    without = _mc_row(tmp_path, "without", 84, 4, 3, "a2", no_lift)
+    shipped = _mc_row(tmp_path, "shipped", 84, 4, 3, "a2")
+    assert float(without["sink_rate_fps"]) > 6.5
+    assert shipped["landed"] == "True" and float(shipped["sink_rate_fps"]) < 6.0

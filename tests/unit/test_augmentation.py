@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 from pathlib import Path
 
 import pytest
@@ -30,7 +31,11 @@ pytestmark = pytest.mark.unit
 
 
 class _Model:
-    """check_controller only hands the model through to reset()."""
+    """check_controller only hands the model through to reset(); the lift loop reads two
+    numbers of it (the ce500tvc's CL0 and CL_alpha)."""
+
+    def coeff(self, name: str) -> float:
+        return {"CL0": 0.55, "CL_alpha": 5.16}[name]
 
 
 MODEL = _Model()
@@ -185,3 +190,34 @@ def test_augmentation_none_alone_flies_the_bare_files() -> None:
     net = controller_factory("rmnc", ControllerOptions(augmentation=()))()
     assert net.identity()["weights_file"] == "controllers/data/rmnc_bare.json"  # type: ignore[attr-defined]
     assert BARE_WEIGHTS_PATH.samefile(REPO_ROOT / net.identity()["weights_file"])  # type: ignore[attr-defined]
+
+
+def test_the_lift_loop_lowers_alpha_d_when_a_gust_raises_the_dynamic_pressure() -> None:
+    """The story (eighth session): in `coordland mc --wind-max-kts 15 --turbulence 3` the
+    fuzzy team's floats and dives in the last seconds came with horizontal gusts (airspeed up
+    10 kt: the lift follows and the vehicle stops sinking; then down: it drops). ``lift``
+    offsets α_d by (α_ref - α_0)(q̄_ref / q̄ - 1) so the lift holds while the path loops catch up."""
+    full = Augmentation(enabled=AUGMENTATIONS)
+    alpha0 = -math.degrees(0.55 / 5.16)  # _Model's CL0 / CL_alpha: the ce500tvc's
+    steady = [_obs(t_s=0.025 * k) for k in range(40)]
+    gust = [_obs(t_s=1.0 + 0.025 * k, qbar_psf=44.0 * 1.21) for k in range(2)]  # +10 % airspeed
+    on = _run(full.with_enabled(("lift",)), steady + gust)
+    off = _run(full.with_enabled(()), steady + gust)
+    assert all(r["lift_alpha_deg"] == 0.0 for r in off)  # logged, zero, when the part is off
+    assert all(r["lift_alpha_deg"] == 0.0 for r in on[:40])  # steady q̄: no offset
+    ratio = 44.0 / (44.0 * 1.21)
+    dt, tau = 0.025, full.lift_tau_s
+    q_ref = 44.0 + (44.0 * 1.21 - 44.0) * dt / (tau + dt)  # one step of the low-pass
+    expect = (4.0 - alpha0) * (q_ref / (44.0 * 1.21) - 1.0)
+    assert on[40]["lift_alpha_deg"] == pytest.approx(expect, rel=1e-12)
+    assert -1.8 < expect < -1.7 and ratio < 1.0  # about 1.7 deg less α for 21 % more q̄
+    assert on[40]["alpha_d_deg"] == pytest.approx(4.0 + expect, rel=1e-12)
+    assert on[40]["e_alpha_deg"] > off[40]["e_alpha_deg"]  # the map sees α above its reference
+    # bounded: a q̄ that halves asks at most lift_limit_deg more α
+    drop = _run(Augmentation(enabled=("lift",), lift_limit_deg=2.0),
+                steady + [_obs(t_s=1.0, qbar_psf=22.0)])  # fmt: skip
+    assert drop[-1]["lift_alpha_deg"] == 2.0
+    with pytest.raises(InputError, match="lift_tau_s"):
+        Augmentation(lift_tau_s=0.0)
+    with pytest.raises(InputError, match="lift_gain"):
+        Augmentation(lift_gain=-1.0)

@@ -52,15 +52,22 @@ def _obs(rng: random.Random, t_s: float, odd: bool) -> Observation:
 
     refs = References(x(15.0), x(5.0), x(8.0), 120.0, False)
     return Observation(
-        t_s, 0.025, 300.0, x(20.0), x(10.0), x(6.0), 1.0, x(30.0), 118.0, 200.0, 1.0, 50.0,
+        t_s, 0.025, 300.0, x(20.0), x(10.0), x(6.0), 1.0, x(30.0), 118.0, 200.0, 1.0, 50.0 + x(45.0),
         3000.0, x(10.0), 0.5, False, 100.0, 2.0, refs,
     )  # fmt: skip
 
 
+class _Model:
+    """The two numbers the lift loop reads (the ce500tvc's CL0 and CL_alpha)."""
+
+    def coeff(self, name: str) -> float:
+        return {"CL0": 0.55, "CL_alpha": 5.16}[name]
+
+
 def _pair(aug: Augmentation) -> tuple[ErrorMapController, ErrorMapController]:
     fast, slow = _Map(aug), _Map(aug)
-    fast.reset(None, 1)  # type: ignore[arg-type]
-    slow.reset(None, 1)  # type: ignore[arg-type]
+    fast.reset(_Model(), 1)  # type: ignore[arg-type]
+    slow.reset(_Model(), 1)  # type: ignore[arg-type]
     slow._kernel = None
     assert fast._kernel is not None
     return fast, slow
@@ -72,7 +79,9 @@ def _same(a: PitchCommand, b: PitchCommand) -> None:
         assert _bits(getattr(a, name)) == _bits(getattr(b, name)), name
 
 
-ENABLED = [c for n in range(4) for c in itertools.combinations(AUGMENTATIONS, n)]
+ENABLED = [
+    c for n in range(len(AUGMENTATIONS) + 1) for c in itertools.combinations(AUGMENTATIONS, n)
+]
 
 
 @pytest.mark.parametrize("enabled", ENABLED)
@@ -80,14 +89,15 @@ ENABLED = [c for n in range(4) for c in itertools.combinations(AUGMENTATIONS, n)
 def test_the_compiled_step_is_the_python_step(enabled: tuple[str, ...], odd: bool) -> None:
     rng = random.Random(hash((enabled, odd)) & 0xFFFF)
     aug = Augmentation(enabled, kq_deg_per_dps=0.7, damper_limit_deg=5.0, ki_deg_per_ft=0.05,
-                       integral_limit_deg=3.0, alpha_tau_s=2.0)  # fmt: skip
+                       integral_limit_deg=3.0, alpha_tau_s=2.0, lift_gain=0.8,
+                       lift_tau_s=1.5)  # fmt: skip
     fast, slow = _pair(aug)
     for k in range(400):
         obs = _obs(rng, 0.025 * k, odd)
         if k in (50, 51):  # on the wheels for two steps, then off again
             obs = replace(obs, wow=True)
         _same(fast.step(obs), slow.step(obs))
-        for name in ("trim_elevator_deg", "integral_deg", "alpha_ref_deg"):
+        for name in ("trim_elevator_deg", "integral_deg", "alpha_ref_deg", "qbar_ref_psf"):
             assert _bits(getattr(fast, name)) == _bits(getattr(slow, name)), (k, name)
         ta, tb = fast.telemetry(), slow.telemetry()
         assert ta is not None and tb is not None
