@@ -85,7 +85,7 @@ class Augmentation:
     alpha_tau_s: float = 2.0  # alpha_filter: α_d = α low-passed with this time constant
     lift_tau_s: float = 3.0  # lift: q̄_ref = q̄ low-passed with this time constant
     lift_gain: float = 1.0  # lift: share of the lift change the α offset cancels (1: all)
-    lift_limit_deg: float = 5.0  # bound of the lift's α offset (a 55 % change of q̄ reaches it)
+    lift_limit_deg: float = 5.0  # bound of the lift's α offset (reached at q̄ 36 % below q̄_ref)
 
     def __post_init__(self) -> None:
         bad = [a for a in self.enabled if a not in AUGMENTATIONS]

@@ -221,3 +221,5 @@ def test_the_lift_loop_lowers_alpha_d_when_a_gust_raises_the_dynamic_pressure() 
         Augmentation(lift_tau_s=0.0)
     with pytest.raises(InputError, match="lift_gain"):
         Augmentation(lift_gain=-1.0)
+    with pytest.raises(InputError, match="lift_limit_deg"):
+        Augmentation(lift_limit_deg=-0.5)

@@ -135,6 +135,13 @@ def test_what_the_kernel_does_not_take_goes_to_the_python_step() -> None:
     numpy_map.step(obs)
     assert numpy_map._kernel.step(numpy_map, obs) is NotImplemented  # not a pair of floats
     assert numpy_map.integral_deg == 0.0 and numpy_map.alpha_ref_deg is None  # nothing written
+    lifted = _Map(Augmentation(("alpha_filter", "lift")))
+    lifted._pure_map = lambda: lambda a, g, h: [1.0, 2.0]  # type: ignore[method-assign]
+    lifted.reset(_Model(), 1)  # type: ignore[arg-type]
+    lifted.step(obs)
+    before = (lifted.qbar_ref_psf, lifted.alpha_ref_deg, dict(lifted._tel))
+    assert lifted._kernel.step(lifted, replace(obs, qbar_psf=80.0)) is NotImplemented
+    assert (lifted.qbar_ref_psf, lifted.alpha_ref_deg, dict(lifted._tel)) == before
 
 
 def test_the_kernel_is_made_only_where_it_is_the_same_step() -> None:
