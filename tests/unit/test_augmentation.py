@@ -223,3 +223,22 @@ def test_the_lift_loop_lowers_alpha_d_when_a_gust_raises_the_dynamic_pressure() 
         Augmentation(lift_gain=-1.0)
     with pytest.raises(InputError, match="lift_limit_deg"):
         Augmentation(lift_limit_deg=-0.5)
+
+
+def test_a_parameter_file_from_before_the_lift_loop_still_loads(tmp_path: Path) -> None:
+    """Files written before the eighth session have no lift keys (and no "lift" in enabled):
+    they load with the dataclass defaults and fly without the part."""
+    data = json.loads(DEFAULT_SPEC_PATH.read_text())
+    block = data["augmentation"]
+    for key in ("lift_tau_s", "lift_gain", "lift_limit_deg"):
+        del block[key]
+    block["enabled"] = [n for n in block["enabled"] if n != "lift"]
+    path = tmp_path / "old.json"
+    path.write_text(json.dumps(data))
+    aug = FuzzySpec.load(path).augmentation
+    assert aug is not None and not aug.on("lift")
+    assert (aug.lift_tau_s, aug.lift_gain, aug.lift_limit_deg) == (3.0, 1.0, 5.0)
+    block["lift_gain"] = "one"
+    path.write_text(json.dumps(data))
+    with pytest.raises(InputError, match="lift_gain"):
+        FuzzySpec.load(path)
