@@ -179,18 +179,18 @@ class ErrorMapController(ABC):
         fn = self._pure_map()
         k = self.augmentation
         gains = (k.kq_deg_per_dps, k.damper_limit_deg, k.ki_deg_per_ft, k.integral_limit_deg,
-                 k.alpha_tau_s, self._alpha0_deg, k.lift_gain, k.lift_tau_s,
-                 k.lift_limit_deg)  # fmt: skip
+                 k.alpha_tau_s)  # fmt: skip
+        lift = (self._alpha0_deg, k.lift_gain, k.lift_tau_s, k.lift_limit_deg)
         if (
             _loop_module is None
             or fn is None
             or type(self)._extra is not ErrorMapController._extra
-            or not all(type(g) is float for g in gains)
+            or not all(type(g) is float for g in gains + lift)
         ):
             return None
         return _loop_module.ErrorMap(
-            fn, new_command, self._alpha_filter, self._damper, self._integral, *gains[:5],
-            self._lift, *gains[5:],
+            fn, new_command, self._alpha_filter, self._damper, self._integral, *gains,
+            self._lift, *lift,
         )  # fmt: skip
 
     def step(self, obs: Observation) -> PitchCommand:

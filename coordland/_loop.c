@@ -1257,6 +1257,20 @@ static int exact_float(PyObject *obj, PyObject *name, double *out, PyObject **ke
     return 1;
 }
 
+/* a filter state attribute ``name`` of ``obj``: None (not started yet) gives ``start``, an exact
+   float its value; 1 taken, 0 not (anything else), -1 error */
+static int state_float(PyObject *obj, PyObject *name, double start, double *out)
+{
+    PyObject *v = PyObject_GetAttr(obj, name);
+    if (v == NULL) return -1;
+    int taken = 1;
+    if (v == Py_None) *out = start;
+    else if (PyFloat_CheckExact(v)) *out = PyFloat_AS_DOUBLE(v);
+    else taken = 0;
+    Py_DECREF(v);
+    return taken;
+}
+
 /* Python's max(-lim, min(lim, v)) on floats: min(a, b) is b if b < a else a; max(a, b) is b
    if b > a else a */
 static inline double bound(double lim, double v)
@@ -1299,27 +1313,15 @@ static PyObject *ErrorMap_step(ErrorMap *E, PyObject *const *args, Py_ssize_t na
     TAKE(ctrl, s_trim_elevator_deg, &trim_v, &trim);
     TAKE(ctrl, s_integral_deg, &integral, &o_integral);
     if (E->alpha_filter) {
-        PyObject *a = PyObject_GetAttr(ctrl, s_alpha_ref_deg);
-        if (a == NULL) goto done;
-        if (a == Py_None) a_ref = ad;
-        else if (PyFloat_CheckExact(a)) a_ref = PyFloat_AS_DOUBLE(a);
-        else {
-            Py_DECREF(a);
-            goto not_taken;
-        }
-        Py_DECREF(a);
+        taken = state_float(ctrl, s_alpha_ref_deg, ad, &a_ref);
+        if (taken < 0) goto done;
+        if (taken == 0) goto not_taken;
     }
     const double qb = 1.0 > qbar ? 1.0 : qbar; /* max(obs.qbar_psf, 1.0) */
     if (E->lift) {
-        PyObject *r = PyObject_GetAttr(ctrl, s_qbar_ref_psf);
-        if (r == NULL) goto done;
-        if (r == Py_None) q_ref = qb;
-        else if (PyFloat_CheckExact(r)) q_ref = PyFloat_AS_DOUBLE(r);
-        else {
-            Py_DECREF(r);
-            goto not_taken;
-        }
-        Py_DECREF(r);
+        taken = state_float(ctrl, s_qbar_ref_psf, qb, &q_ref);
+        if (taken < 0) goto done;
+        if (taken == 0) goto not_taken;
     }
     tel = PyObject_GetAttr(ctrl, s_tel);
     if (tel == NULL) goto done;
