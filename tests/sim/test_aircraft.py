@@ -189,3 +189,28 @@ def test_full_trim_on_the_glide_slope_at_approach_speed() -> None:
     assert 2.0 < fdm["aero/alpha-deg"] < 6.0
     assert 0.1 < fdm["fcs/throttle-pos-norm"] < 0.8
     assert -5.0 < fdm["fcs/elevator-pos-deg"] < 0.0
+
+
+@pytest.mark.sim
+def test_jsbsim_gamma_is_the_ground_path_angle_not_the_air_path_angle() -> None:
+    # The story (docs/controllers.md, "Ninth session"): the references make γ_d from ḣ_d and
+    # the true airspeed, asin(ḣ_d / V_t), and the controllers compare it with JSBSim's
+    # flight-path/gamma-deg. In wind those are different angles: JSBSim's is atan(ḣ / V_g),
+    # the path over the ground. This pins JSBSim's side, so that the reference can be made
+    # to match it (and a JSBSim that changed its definition would be noticed here).
+    fdm = new_fdm()
+    assert fdm.load_model("ce500tvc")
+    fdm["ic/h-sl-ft"], fdm["ic/vc-kts"], fdm["ic/gamma-deg"] = 1000.0, 115.0, -3.0
+    fdm.run_ic()
+    psi = math.radians(fdm["attitude/psi-deg"])
+    headwind_fps = 25.0  # about 15 kt, the campaigns' largest mean wind
+    fdm["atmosphere/wind-north-fps"] = -headwind_fps * math.cos(psi)
+    fdm["atmosphere/wind-east-fps"] = -headwind_fps * math.sin(psi)
+    for _ in range(12):  # a tenth of a second: the wind is in the state, the attitude not yet moved
+        fdm.run()
+    hdot, vt, vg = fdm["velocities/h-dot-fps"], fdm["velocities/vt-fps"], fdm["velocities/vg-fps"]
+    gamma = fdm["flight-path/gamma-deg"]
+    assert hdot < -5.0 and vg < vt - 20.0
+    assert gamma == pytest.approx(math.degrees(math.atan2(hdot, vg)), abs=1e-6)
+    air = math.degrees(math.asin(hdot / vt))
+    assert abs(gamma - air) > 0.2  # 0.36°: 11 % of the path angle at this wind
