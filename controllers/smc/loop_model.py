@@ -11,11 +11,16 @@ s/δ, so each surface has the two poles λ and K = ε/δ), sampled at the contro
 
 - the γ rate from the controller's own filtered difference (time constant ``diff_tau_s``),
 - α̇ = q − γ̇ (filtered), as the controller forms it,
-- the plant the law is designed on: γ̇ = Z_α α, α̇ = q − γ̇, q̇ = the moment the law asks for
-  (its model cancels C_m0, C_mα α and C_mq q̂), delivered through a first-order actuator of
-  bandwidth ``actuator_rad_s`` (the elevator carries about 88 % of the SMC's moment in the
-  flare: 2050 of the 2330 lbf·ft a degree of both actuators gives at 43.8 psf and 1100 lbf),
-- the γ command held at zero (the poles do not depend on it).
+- the plant the law is designed on: γ̇ = Z_α α, α̇ = q − γ̇, q̇ = the moment the law asks for,
+  delivered through a first-order actuator of bandwidth ``actuator_rad_s`` (the elevator
+  carries about 88 % of the SMC's moment in the flare: 2050 of the 2330 lbf·ft a degree of
+  both actuators gives at 43.8 psf and 1100 lbf), integrated exactly over the period with the
+  request held (zero-order hold);
+- the law's cancellation of C_m0, C_mα α and C_mq q̂ taken as exact and instant (in flight it
+  goes out through the same lagged actuators: a simplification, worth a few hundredths of ζ);
+- the γ command held at zero: the outer loops are open (the flare's height loop of the
+  guidance; in cruise also the ḣ surface, which sets γ_c there), so these are the poles of
+  the γ–α cascade alone.
 
 The law drops α̈_c from the α surface's equivalent control and takes α̈ ≈ q̇ (the γ̈ part
 left out), so even without actuator lag, rate filter and sampling the cascade is triangular,
@@ -47,6 +52,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from scipy.linalg import expm
 
 from coordland.controllers.smc.controller import (
     DEFAULT_PARAMS,
@@ -100,13 +106,28 @@ class LoopGains:
         )
 
 
+def _plant_map(z_alpha: float, actuator_rad_s: float, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact zero-order-hold map of the plant and actuator over one period: x⁺ = Φx + Γu for
+    x = (γ, α, q, moment), u the α̈ asked (held over the period)."""
+    a = np.array([
+        [0.0, z_alpha, 0.0, 0.0],
+        [0.0, -z_alpha, 1.0, 0.0],
+        [0.0, 0.0, 0.0, 1.0],
+        [0.0, 0.0, 0.0, -actuator_rad_s],
+    ])  # fmt: skip
+    aug = np.zeros((5, 5))
+    aug[:4, :4] = a
+    aug[3, 4] = actuator_rad_s
+    e = expm(aug * dt_s)
+    return e[:4, :4], e[:4, 4]
+
+
 def _step_matrix(
-    k: LoopGains, z_alpha: float, actuator_rad_s: float, dt_s: float, diff_tau_s: float,
-    substeps: int,
-) -> np.ndarray:  # fmt: skip
+    k: LoopGains, z_alpha: float, actuator_rad_s: float, dt_s: float, diff_tau_s: float
+) -> np.ndarray:
     """The one-period map of the (linear) sampled loop, column by column."""
     kd = dt_s / (diff_tau_s + dt_s)
-    h = dt_s / substeps
+    phi, gam = _plant_map(z_alpha, actuator_rad_s, dt_s)
 
     def step(x: np.ndarray) -> np.ndarray:
         g, a, q, m, g_prev, g_rate, a_c = x
@@ -117,12 +138,8 @@ def _step_matrix(
         a_dot = q - g_rate
         s_a = (a_dot - a_c_dot) + k.lambda_alpha * (a - a_c)
         u = -k.lambda_alpha * (a_dot - a_c_dot) - k.k_alpha * s_a  # α̈ asked (= q̇ asked)
-        for _ in range(substeps):  # the plant over one period, the moment held (zero order)
-            g_dot = z_alpha * a
-            g, a, q, m = (
-                g + g_dot * h, a + (q - g_dot) * h, q + m * h, m + actuator_rad_s * (u - m) * h,
-            )  # fmt: skip
-        return np.array([g, a, q, m, x[0], g_rate, a_c])
+        plant = phi @ np.array([g, a, q, m]) + gam * u
+        return np.array([*plant, x[0], g_rate, a_c])
 
     return np.column_stack([step(e) for e in np.eye(N_STATES)])
 
@@ -134,11 +151,10 @@ def loop_poles(
     actuator_rad_s: float = ACTUATOR_RAD_S,
     dt_s: float = DT_S,
     diff_tau_s: float = DIFF_TAU_S,
-    substeps: int = 8,
 ) -> list[Pole]:
     """The closed-loop poles (one of each conjugate pair), slowest first; poles of the
     sampling itself (|s| beyond 20/dt) are left out."""
-    eig = np.linalg.eigvals(_step_matrix(k, z_alpha, actuator_rad_s, dt_s, diff_tau_s, substeps))
+    eig = np.linalg.eigvals(_step_matrix(k, z_alpha, actuator_rad_s, dt_s, diff_tau_s))
     poles = []
     for z in eig:
         if abs(z) < 1e-12:

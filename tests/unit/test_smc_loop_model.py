@@ -22,7 +22,7 @@ def test_with_the_loops_far_apart_and_no_lags_the_poles_are_the_designed_ones() 
     # the law drops α̈_c and the γ̈ part of α̈ (α̈ ≈ q̇), so the cascade is triangular only in
     # the limit of a γ loop much slower than the α loop
     k = LoopGains(lambda_alpha=5.0, k_alpha=10.0, lambda_gamma=0.2, k_gamma=0.3)
-    poles = loop_poles(k, actuator_rad_s=1e4, dt_s=1e-4, diff_tau_s=1e-6, substeps=2)
+    poles = loop_poles(k, actuator_rad_s=1e4, dt_s=1e-4, diff_tau_s=1e-6)
     real = sorted(-p.real for p in poles if abs(p.imag) < 1e-3 and p.natural_rad_s < 100)
     assert real[:2] == pytest.approx([0.2, 0.3], rel=0.02)
     assert real[2:4] == pytest.approx([5.0, 10.0], rel=0.15)
@@ -49,6 +49,15 @@ def test_the_flare_gain_flown_into_a_limit_cycle_is_unstable_here() -> None:
     p = load_smc_params(DEFAULT_PARAMS)
     gain3 = least_damped(loop_poles(LoopGains.of(replace(p, flare_gamma_gain=3.0), flare=True)))
     assert gain3.damping < 0.0
+
+
+def test_the_flare_gain_applies_only_with_the_flare_loop_on() -> None:
+    p = load_smc_params(DEFAULT_PARAMS)
+    cascade = replace(p, flare_gamma_direct=False)
+    assert LoopGains.of(cascade, flare=True) == LoopGains.of(p, flare=False)
+    flare = LoopGains.of(p, flare=True)
+    assert flare.lambda_gamma == p.lambda_gamma_per_s * p.flare_gamma_gain
+    assert flare.k_gamma == p.epsilon_gamma_dps2 * p.flare_gamma_gain / p.delta_gamma_dps
 
 
 def test_a_slower_actuator_takes_damping_away() -> None:
