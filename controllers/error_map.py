@@ -94,25 +94,19 @@ class Augmentation:
                 f"augmentation: enabled must list distinct names of {', '.join(AUGMENTATIONS)},"
                 f" got {list(self.enabled)}"
             )
-        for name in ("kq_deg_per_dps", "damper_limit_deg", "ki_deg_per_ft", "integral_limit_deg",
-                     "lift_gain", "lift_limit_deg"):  # fmt: skip
-            v = getattr(self, name)
+        nonnegative = ("kq_deg_per_dps", "damper_limit_deg", "ki_deg_per_ft",
+                       "integral_limit_deg", "lift_gain", "lift_limit_deg")  # fmt: skip
+        for name in (*nonnegative, "alpha_tau_s", "lift_tau_s"):
+            v, zero_ok = getattr(self, name), name in nonnegative
             if (
                 isinstance(v, bool)
                 or not isinstance(v, int | float)
                 or not math.isfinite(v)
                 or v < 0
+                or (v == 0 and not zero_ok)
             ):
-                raise InputError(f"augmentation: {name} must be a finite number >= 0, got {v!r}")
-        for name in ("alpha_tau_s", "lift_tau_s"):
-            v = getattr(self, name)
-            if (
-                isinstance(v, bool)
-                or not isinstance(v, int | float)
-                or not math.isfinite(v)
-                or v <= 0
-            ):
-                raise InputError(f"augmentation: {name} must be a finite number > 0, got {v!r}")
+                bound = ">= 0" if zero_ok else "> 0"
+                raise InputError(f"augmentation: {name} must be a finite number {bound}, got {v!r}")
 
     def with_enabled(self, enabled: tuple[str, ...]) -> Augmentation:
         return replace(self, enabled=tuple(a for a in AUGMENTATIONS if a in enabled))
