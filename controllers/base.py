@@ -47,6 +47,7 @@ class Observation:
     q_dps: float
     vc_kts: float
     vt_fps: float
+    vg_fps: float  # ground speed (JSBSim velocities/vg-fps): gamma_deg is atan(hdot / vg)
     nz_g: float
     qbar_psf: float
     thrust_lbs: float  # total over engines

@@ -24,7 +24,7 @@ _warned: set[str] = set()
 #: The interface of coordland/_loop.c (its KERNEL_VERSION) that the runner, the controllers'
 #: command maker (controllers/base.py) and error-map step (controllers/error_map.py), the log's row encoder (coordland/log/writer.py) and its
 #: message appender (coordland/log/mcap_append.py) speak.
-LOOP_KERNEL_VERSION = 7
+LOOP_KERNEL_VERSION = 8
 
 
 def load(module: str, version: int) -> tuple[Any, str]:

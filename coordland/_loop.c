@@ -14,7 +14,7 @@
        obs_type, refs_type: Observation and References (slotted dataclasses: their instances
        are made as object.__new__ and filled through their slots, as their generated __init__
        would); obs_spec, row_spec: (source, kind) per field, see runner._loop_kernel; indices:
-       (I_PHI, I_ALPHA, I_VC, I_Y, I_H_AGL, I_WOW, I_VT, I_FLARE, I_HDOT_CMD, I_SPD_CMD).
+       (I_PHI, I_ALPHA, I_VC, I_Y, I_H_AGL, I_WOW, I_VG, I_FLARE, I_HDOT_CMD, I_SPD_CMD).
    .read() -> (raw list, ok): ok True when the state is finite, no structural contact, off the
        wheels and inside the envelope, where runner._check_state only clears ground_since_s;
        else False, and the caller runs _check_state.
@@ -40,13 +40,13 @@
 #include <string.h>
 #include <structmember.h>
 
-#define KERNEL_VERSION 7
+#define KERNEL_VERSION 8
 #define MAX_FIELDS 64
 
 /* kinds of a field's source */
 enum { K_RAW, K_RAW_SCALED, K_RAW_BOOL, K_DT, K_REFS, K_T, K_HREF, K_REF_FIELD };
 
-enum { X_PHI, X_ALPHA, X_VC, X_Y, X_H_AGL, X_WOW, X_VT, X_FLARE, X_HDOT_CMD, X_SPD_CMD, N_X };
+enum { X_PHI, X_ALPHA, X_VC, X_Y, X_H_AGL, X_WOW, X_VG, X_FLARE, X_HDOT_CMD, X_SPD_CMD, N_X };
 
 typedef struct {
     int kind;
@@ -236,7 +236,7 @@ static PyObject *Step_observe(Step *S, PyObject *const *args, Py_ssize_t nargs)
     PyObject *raw = args[0], *guidance = args[1], *flare_hdot = args[2];
     if (check_raw(S, raw) < 0) return NULL;
     /* runner.references */
-    const double vt = raw_at(raw, S->x[X_VT]);
+    const double vg = raw_at(raw, S->x[X_VG]);
     const int flare = raw_at(raw, S->x[X_FLARE]) > 0.5;
     PyObject *hdot_cmd, *speed_cmd;
     if (guidance == Py_None) {
@@ -256,15 +256,10 @@ static PyObject *Step_observe(Step *S, PyObject *const *args, Py_ssize_t nargs)
             return NULL;
         }
     }
-    double ratio = 0.0;
-    if (vt > 1.0) {
-        const double h = PyFloat_AsDouble(hdot_cmd);
-        if (h == -1.0 && PyErr_Occurred()) goto fail_cmds;
-        const double q = h / vt;
-        const double lo = q < 1.0 ? q : 1.0;   /* min(1.0, q) */
-        ratio = lo > -1.0 ? lo : -1.0;         /* max(-1.0, ...) */
-    }
-    PyObject *gamma_d = PyFloat_FromDouble(asin(ratio) * S->rad_to_deg);
+    /* math.degrees(math.atan2(hdot_cmd, vg)): the path angle over the ground */
+    const double h = PyFloat_AsDouble(hdot_cmd);
+    if (h == -1.0 && PyErr_Occurred()) goto fail_cmds;
+    PyObject *gamma_d = PyFloat_FromDouble(atan2(h, vg) * S->rad_to_deg);
     if (gamma_d == NULL) goto fail_cmds;
     PyObject *refs = new_instance(S->refs_type);
     if (refs == NULL) {

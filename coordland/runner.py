@@ -145,7 +145,6 @@ def references(
     """The longitudinal references of this step: the coordination layer's when it is on (the
     flare law of systems/ still overrides them in the flare), else the glide-slope guidance of
     systems/ (ap/hdot-cmd-fps)."""
-    vt = raw[V.I_VT]
     flare = raw[V.I_FLARE] > 0.5
     if guidance is None:
         hdot_cmd = raw[V.I_HDOT_CMD]
@@ -154,10 +153,13 @@ def references(
         hdot_cmd = raw[V.I_HDOT_CMD] if flare_hdot_fps is None else flare_hdot_fps
     else:
         hdot_cmd = guidance.hdot_cmd_fps
-    ratio = max(-1.0, min(1.0, hdot_cmd / vt)) if vt > 1.0 else 0.0
     return References(
         hdot_d_fps=hdot_cmd,
-        gamma_d_deg=math.degrees(math.asin(ratio)),
+        # the path angle over the ground that ḣ_d makes at this ground speed, as JSBSim
+        # measures gamma (flight-path/gamma-deg = atan(ḣ / V_g)); before 2026-12-17 this was
+        # asin(ḣ_d / V_true), an air-path angle that in 15 kt of headwind asked for a path
+        # 11-13 % shallower than the one ḣ_d flies (docs/controllers.md, "Tenth session")
+        gamma_d_deg=math.degrees(math.atan2(hdot_cmd, raw[V.I_VG])),
         alpha_d_deg=alpha_trim_deg,
         speed_cmd_kts=raw[V.I_SPD_CMD] if guidance is None else guidance.speed_cmd_kts,
         flare=flare,
@@ -179,9 +181,9 @@ def observation(raw: list[float], dt_s: float, refs: References) -> Observation:
     # 3x; tests/unit/test_runner_observation.py checks the order against the field names)
     return Observation(
         raw[V.I_T], dt_s, raw[V.I_H_AGL], raw[V.I_HDOT], raw[V.I_ALPHA], raw[V.I_GAMMA],
-        raw[V.I_THETA], raw[V.I_Q] * V.RAD_TO_DEG, raw[V.I_VC], raw[V.I_VT], raw[V.I_NZ],
-        raw[V.I_QBAR], raw[V.I_THRUST], raw[V.I_ELEV], raw[V.I_TVC], raw[V.I_WOW] > 0.5,
-        raw[V.I_X], raw[V.I_Y], refs,
+        raw[V.I_THETA], raw[V.I_Q] * V.RAD_TO_DEG, raw[V.I_VC], raw[V.I_VT], raw[V.I_VG],
+        raw[V.I_NZ], raw[V.I_QBAR], raw[V.I_THRUST], raw[V.I_ELEV], raw[V.I_TVC],
+        raw[V.I_WOW] > 0.5, raw[V.I_X], raw[V.I_Y], refs,
     )  # fmt: skip
 
 
@@ -224,10 +226,10 @@ def loop_step(vehicle: V.Vehicle, env: dict[str, float], dt_s: float) -> Any:
         ("t_s", raw, V.I_T), ("dt_s", mod.K_DT, 0), ("h_agl_ft", raw, V.I_H_AGL),
         ("hdot_fps", raw, V.I_HDOT), ("alpha_deg", raw, V.I_ALPHA), ("gamma_deg", raw, V.I_GAMMA),
         ("theta_deg", raw, V.I_THETA), ("q_dps", scaled, V.I_Q), ("vc_kts", raw, V.I_VC),
-        ("vt_fps", raw, V.I_VT), ("nz_g", raw, V.I_NZ), ("qbar_psf", raw, V.I_QBAR),
-        ("thrust_lbs", raw, V.I_THRUST), ("elevator_deg", raw, V.I_ELEV),
-        ("tvc_deg", raw, V.I_TVC), ("wow", flag, V.I_WOW), ("x_m", raw, V.I_X),
-        ("y_m", raw, V.I_Y), ("refs", mod.K_REFS, 0),
+        ("vt_fps", raw, V.I_VT), ("vg_fps", raw, V.I_VG), ("nz_g", raw, V.I_NZ),
+        ("qbar_psf", raw, V.I_QBAR), ("thrust_lbs", raw, V.I_THRUST),
+        ("elevator_deg", raw, V.I_ELEV), ("tvc_deg", raw, V.I_TVC), ("wow", flag, V.I_WOW),
+        ("x_m", raw, V.I_X), ("y_m", raw, V.I_Y), ("refs", mod.K_REFS, 0),
     )  # fmt: skip
     # state_values' order; the last five are References' hdot_d_fps, gamma_d_deg,
     # alpha_d_deg, speed_cmd_kts, flare
@@ -244,7 +246,7 @@ def loop_step(vehicle: V.Vehicle, env: dict[str, float], dt_s: float) -> Any:
         for k in ("max_bank_deg", "min_alpha_deg", "max_alpha_deg", "min_vc_kts_airborne",
                   "max_cross_track_m", "max_h_agl_ft")
     )  # fmt: skip
-    indices = (V.I_PHI, V.I_ALPHA, V.I_VC, V.I_Y, V.I_H_AGL, V.I_WOW, V.I_VT, V.I_FLARE,
+    indices = (V.I_PHI, V.I_ALPHA, V.I_VC, V.I_Y, V.I_H_AGL, V.I_WOW, V.I_VG, V.I_FLARE,
                V.I_HDOT_CMD, V.I_SPD_CMD)  # fmt: skip
     return mod.Step(
         *vehicle.readers(), limits, sum, Observation, References, obs_spec, row_spec, indices,

@@ -105,8 +105,10 @@ class SmcParams:
     #: dataclass: a parameter file without the key retards.
     flare_retard: bool = True
     #: In the flare, the γ command straight from the flare law's ḣ command instead of the ḣ
-    #: surface's integrated vertical acceleration: γ_c = asin(ḣ_d / V), γ̇_c = ḧ_d / (V cos γ)
-    #: (ḧ_d the filtered rate of ḣ_d), γ̈_c = 0, and the γ surface's λ_γ and ε_γ times
+    #: surface's integrated vertical acceleration: γ_c = γ_d = atan(ḣ_d / V_g) (the
+    #: references' ground-path angle; asin(ḣ_d / V_true) before 2026-12-17),
+    #: γ̇_c = ḧ_d cos²γ_c / V_g (ḧ_d the filtered rate of ḣ_d), γ̈_c = 0, and the γ surface's
+    #: λ_γ and ε_γ times
     #: ``flare_gamma_gain``. A departure from Eq. 18's cascade in the flare only (off: the
     #: cascade as everywhere else; docs/controllers.md, "The SMC's flare loop").
     flare_gamma_direct: bool = False
@@ -304,8 +306,11 @@ class SlidingModeController:
         self.gamma_c_deg = gamma_c
         lam_g, eps_g = p.lambda_gamma_per_s, p.epsilon_gamma_dps2
         if flare and p.flare_gamma_direct:  # the flare's γ command from ḣ_d (see SmcParams)
-            gamma_c = math.degrees(math.asin(max(-1.0, min(1.0, hdot_d / vt))))
-            gamma_c_dot = math.degrees(self._rate_hdot_d / (vt * cos_g))
+            # the reference's ground-path angle atan(ḣ_d / V_g), the angle JSBSim's γ measures,
+            # and its rate for a steady V_g: d/dt atan(ḣ_d / V_g) = ḧ_d cos²γ_c / V_g
+            gamma_c = refs.gamma_d_deg
+            cos_gc = math.cos(gamma_c * DEG)
+            gamma_c_dot = math.degrees(self._rate_hdot_d * cos_gc * cos_gc / max(obs.vg_fps, 50.0))
             gamma_c_ddot = 0.0
             self.gamma_c_deg = gamma_c
             self.hddot_c_fps2 = hddot_c = self._rate_hdot_d

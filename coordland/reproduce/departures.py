@@ -60,8 +60,8 @@ def _smc_fixed(smc: Path | None) -> str:
             f"drag observer τ = {_g(p.drag_tau_s)} s, bounds α_c {_g(p.alpha_min_deg)}…"
             f"{_g(p.alpha_max_deg)}°, |ḧ_c| ≤ {_g(p.hddot_max_fps2)} ft/s², |γ_c| ≤ "
             f"{_g(p.gamma_max_abs_deg)}°"
-            + (f"; in the flare the SMC's flare loop (`flare_gamma_direct`): γ_c = asin(ḣ_d/V) and "
-               f"the γ surface × {_g(p.flare_gamma_gain)} instead of the ḣ surface's integrated "
+            + (f"; in the flare the SMC's flare loop (`flare_gamma_direct`): γ_c = "
+               f"atan(ḣ_d/V_g) and the γ surface × {_g(p.flare_gamma_gain)} instead of the ḣ surface's integrated "
                "command (Eq. 18's cascade everywhere else)" if p.flare_gamma_direct else ""))  # fmt: skip
 
 

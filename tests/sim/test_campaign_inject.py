@@ -119,7 +119,7 @@ def test_sensor_noise_and_bias_reach_the_observation_only() -> None:
     h = _hooks({"alpha_bias_deg": 1.5, "hdot_noise_fps": 0.5},
                (FaultSpec("sensor_bias", "a1", Distribution.fixed(5.0), sensor="h", bias=-30.0),))  # fmt: skip
     refs = References(-10.0, -3.0, 4.0, 115.0, False)
-    obs = Observation(*([1.0] * 15), wow=False, x_m=0.0, y_m=0.0, refs=refs)  # type: ignore[misc]
+    obs = Observation(*([1.0] * 16), wow=False, x_m=0.0, y_m=0.0, refs=refs)  # type: ignore[misc]
     seen = [h.sense(0, replace(obs, t_s=0.1 * k)) for k in range(200)]
     assert all(o.alpha_deg == 2.5 for o in seen) and all(o.h_agl_ft == 1.0 for o in seen)
     hdot = [o.hdot_fps for o in seen]

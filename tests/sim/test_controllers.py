@@ -104,7 +104,7 @@ def test_mimetic_network_takes_over_from_the_teacher(tmp_path, readers_agree) ->
 def test_smc_flare_loop_option_lands_the_team_in_calm_air(tmp_path) -> None:  # type: ignore[no-untyped-def]
     """The SMC's flare loop (``flare_gamma_direct``, on in the shipped file; docs/controllers.md): the default
     scenario in calm air, every vehicle inside the touchdown criteria, and the flare's γ command
-    in the log is asin(ḣ_cmd / V) of the same rows (the option acted)."""
+    in the log is the references' γ_d of the same rows (the option acted)."""
     import json
 
     from coordland.controllers.smc.controller import DEFAULT_PARAMS
@@ -128,9 +128,8 @@ def test_smc_flare_loop_option_lands_the_team_in_calm_air(tmp_path) -> None:  # 
     rows = state[(state["flare"] > 0.5) & (state["wow"] < 0.5)].index.intersection(tel.index)
     assert len(rows) > 40  # about 5 s of flare at 40 Hz
     s = state.loc[rows]
-    want = np.degrees(np.arcsin(np.clip(s["hdot_cmd_fps"] / s["vt_fps"].clip(lower=50.0), -1, 1)))
     got = tel.loc[rows, "gamma_c_deg"].to_numpy(dtype=float)
-    assert np.abs(got - want.to_numpy()).max() < 1e-9
+    assert np.array_equal(got, s["gamma_d_deg"].to_numpy(dtype=float))
 
 
 @pytest.mark.parametrize("name", ["fuzzy", "smc"])
@@ -224,3 +223,40 @@ def test_the_lift_loop_holds_the_lift_through_a_horizontal_gust_in_the_flare(
     shipped = _mc_row(tmp_path, "shipped", 84, 4, 3, "a2")
     assert float(without["sink_rate_fps"]) > 6.5
     assert shipped["landed"] == "True" and float(shipped["sink_rate_fps"]) < 6.0
+
+
+@pytest.mark.parametrize("name", ["fuzzy", "smc"])
+def test_in_a_headwind_the_gamma_reference_is_the_path_the_vehicle_flies(
+    name: str, tmp_path
+) -> None:  # type: ignore[no-untyped-def]
+    """Regression (2026-12-17, tenth session): the references made γ_d = asin(ḣ_d / V_true),
+    an air-path angle, while JSBSim's flight-path/gamma-deg, what every controller compares it
+    with, is atan(ḣ / V_g), the path over the ground
+    (tests/sim/test_aircraft.py::test_jsbsim_gamma_is_the_ground_path_angle_not_the_air_path_angle).
+    In a steady 15 kt headwind a vehicle on its glide path (ḣ = ḣ_d) then read a γ error of
+    about -0.35° that was not there. Now γ_d = atan(ḣ_d / V_g): flying ḣ_d is flying γ_d."""
+    from coordland.log.reader import read_topic
+    from coordland.montecarlo.inject import wind_ned_fps
+    from coordland.runner import RunOptions, run_scenario
+
+    sc = load_scenario(resolve_scenario_path(None, SCRIPTS), SCRIPTS)
+    north, east = wind_ned_fps(15.0, sc.runway.heading_deg)  # from straight ahead
+    wind = (("atmosphere/wind-north-fps", north), ("atmosphere/wind-east-fps", east))
+    path = tmp_path / f"{name}_headwind.mcap"
+    make = controller_factory(name, ControllerOptions())
+    run_scenario(sc, make, name, RunOptions(path, duration_s=60.0, properties=wind))
+    state = read_topic(path, "/a1/state")
+    # a1 climbs to its coordination height and then descends: both signs of ḣ
+    steady = state[
+        (state["t_s"] > 5.0)
+        & (state["flare"] < 0.5)
+        & ((state["hdot_fps"] - state["hdot_cmd_fps"]).abs() < 0.15)
+    ]
+    assert len(steady) > 300, "long stretches flown on the ḣ command"
+    assert steady["hdot_fps"].max() > 8.0 and steady["hdot_fps"].min() < -8.0
+    error = (steady["gamma_deg"] - steady["gamma_d_deg"]).abs().to_numpy(dtype=float)
+    air = np.degrees(np.arcsin(steady["hdot_cmd_fps"] / steady["vt_fps"]))
+    air_error = (steady["gamma_deg"] - air).abs().to_numpy(dtype=float)
+    assert np.median(air_error) > 0.3  # the old reference's mismatch at this wind (0.4-0.7°)
+    # 0.15 ft/s of ḣ error is 0.05° of γ at 170 ft/s over the ground
+    assert np.median(error) < 0.04 and np.percentile(error, 95) < 0.07

@@ -44,7 +44,8 @@ MODEL = _Model()
 def _obs(**kw: float) -> Observation:
     base = dict(
         t_s=0.0, dt_s=0.025, h_agl_ft=1500.0, hdot_fps=-10.0, alpha_deg=4.0, gamma_deg=-3.0,
-        theta_deg=1.0, q_dps=0.0, vc_kts=115.0, vt_fps=195.0, nz_g=1.0, qbar_psf=44.0,
+        theta_deg=1.0, q_dps=0.0, vc_kts=115.0, vt_fps=195.0, vg_fps=194.7, nz_g=1.0,
+        qbar_psf=44.0,
         thrust_lbs=1500.0, elevator_deg=-2.0, tvc_deg=0.0, wow=False, x_m=-8000.0, y_m=0.0,
     )  # fmt: skip
     base.update(kw)

@@ -52,7 +52,8 @@ def _obs(rng: random.Random, t_s: float, odd: bool) -> Observation:
 
     refs = References(x(15.0), x(5.0), x(8.0), 120.0, False)
     return Observation(
-        t_s, 0.025, 300.0, x(20.0), x(10.0), x(6.0), 1.0, x(30.0), 118.0, 200.0, 1.0, 50.0 + x(45.0),
+        t_s, 0.025, 300.0, x(20.0), x(10.0), x(6.0), 1.0, x(30.0), 118.0, 200.0, 199.7, 1.0,
+        50.0 + x(45.0),
         3000.0, x(10.0), 0.5, False, 100.0, 2.0, refs,
     )  # fmt: skip
 

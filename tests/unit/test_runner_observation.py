@@ -31,7 +31,7 @@ def test_observation_fields_by_name() -> None:
         t_s=raw[V.I_T], dt_s=0.025, h_agl_ft=raw[V.I_H_AGL], hdot_fps=raw[V.I_HDOT],
         alpha_deg=raw[V.I_ALPHA], gamma_deg=raw[V.I_GAMMA], theta_deg=raw[V.I_THETA],
         q_dps=raw[V.I_Q] * V.RAD_TO_DEG, vc_kts=raw[V.I_VC], vt_fps=raw[V.I_VT],
-        nz_g=raw[V.I_NZ], qbar_psf=raw[V.I_QBAR], thrust_lbs=raw[V.I_THRUST],
+        vg_fps=raw[V.I_VG], nz_g=raw[V.I_NZ], qbar_psf=raw[V.I_QBAR], thrust_lbs=raw[V.I_THRUST],
         elevator_deg=raw[V.I_ELEV], tvc_deg=raw[V.I_TVC], wow=True, x_m=raw[V.I_X],
         y_m=raw[V.I_Y], refs=refs,
     )  # fmt: skip
@@ -43,7 +43,7 @@ def test_observation_fields_by_name() -> None:
 def test_references_fields_by_name() -> None:
     raw = distinct_raw()
     got = references(raw, 2.75, None)
-    gamma = math.degrees(math.asin(raw[V.I_HDOT_CMD] / raw[V.I_VT]))
+    gamma = math.degrees(math.atan2(raw[V.I_HDOT_CMD], raw[V.I_VG]))
     assert got == References(
         hdot_d_fps=raw[V.I_HDOT_CMD], gamma_d_deg=gamma, alpha_d_deg=2.75,
         speed_cmd_kts=raw[V.I_SPD_CMD], flare=True,

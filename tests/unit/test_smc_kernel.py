@@ -167,7 +167,11 @@ def test_off_by_default_and_a_switch_in_the_parameter_file(tmp_path: Path) -> No
         SmcParams(**{**dataclasses.asdict(BASE), "flare_gamma_gain": 0.0})
 
 
-def test_the_flare_flies_the_gamma_command_from_hdot_cmd() -> None:
+def test_the_flare_flies_the_references_ground_path_gamma() -> None:
+    # the flare loop's γ command is the references' γ_d = atan(ḣ_d / V_g) (runner.references),
+    # the angle JSBSim's γ measures; until 2026-12-17 it recomputed asin(ḣ_d / V_true), an
+    # air-path angle 11-13 % shallower in 15 kt of headwind. The check sequence's γ_d is not
+    # that of its ḣ_d, so a recomputed command would not match.
     seq = _observations(3)
     flare = [k for k, o in enumerate(seq) if o.refs.flare and not o.wow]
     assert len(flare) > 5, "the check sequence has a flare"
@@ -178,9 +182,7 @@ def test_the_flare_flies_the_gamma_command_from_hdot_cmd() -> None:
         ctrl.step(obs)
         tel = ctrl.telemetry()
         if k in flare and k > 0 and tel is not None:
-            vt = max(obs.vt_fps, 50.0)
-            want = math.degrees(math.asin(max(-1.0, min(1.0, obs.refs.hdot_d_fps / vt))))
-            assert tel["gamma_c_deg"] == pytest.approx(want, abs=1e-12)
+            assert tel["gamma_c_deg"] == obs.refs.gamma_d_deg
             checked += 1
     assert checked > 5
 
