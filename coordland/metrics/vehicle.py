@@ -109,9 +109,16 @@ class VariableSpec:
 
 
 TABLE2_VARIABLES: tuple[VariableSpec, ...] = (
+    # θ = γ_air + α wings level: θ_d is built from the air-path angle of ḣ_d (gamma_air_d_deg),
+    # not from gamma_d_deg, the ground-path angle the controllers fly (they differ in wind)
     VariableSpec(
-        "theta", "theta_deg", "deg", "gamma_d_deg+alpha_trim_deg", False, "gamma_d_deg+alpha_d_deg"
-    ),
+        "theta",
+        "theta_deg",
+        "deg",
+        "gamma_air_d_deg+alpha_trim_deg",
+        False,
+        "gamma_air_d_deg+alpha_d_deg",
+    ),  # fmt: skip
     VariableSpec("gamma", "gamma_deg", "deg", "gamma_d_deg", False),
     VariableSpec("nz", "nz_g", "g", "const:1.0", False),
     VariableSpec("q", "q_dps", "dps", "const:0.0", False),
@@ -325,6 +332,15 @@ def alpha_trim_deg(frame: pd.DataFrame, span_s: float, before_end: np.ndarray) -
     return out
 
 
+def air_path_angle_deg(frame: pd.DataFrame) -> FloatArray:
+    """The air-path angle of the commanded climb rate, asin(ḣ_cmd / V_true) (deg): with the
+    angle of attack it makes the pitch attitude, θ = γ_air + α, wings level and without
+    sideslip. The logged γ_d is the ground-path angle atan(ḣ_d / V_g), as JSBSim's γ; the two
+    agree in calm air."""
+    ratio = _col(frame, "hdot_cmd_fps") / np.maximum(_col(frame, "vt_fps"), 1.0)
+    return np.degrees(np.arcsin(np.clip(ratio, -1.0, 1.0)))
+
+
 def commanded_altitude_ft(frame: pd.DataFrame) -> FloatArray:
     """h_d: the altitude the guidance and coordination rate commands define,
     ``h - ∫(ḣ - ḣ_cmd) dt`` (trapezoidal from the first sample), i.e. ``h(t0) + ∫ḣ_cmd dt`` for
@@ -466,6 +482,7 @@ def vehicle_metrics(
     frame = frame.assign(
         alpha_trim_deg=alpha_trim_deg(frame, cfg.window.alpha_trim_span_s, window.span_mask(t_s)),
         h_d_ft=commanded_altitude_ft(frame),
+        gamma_air_d_deg=air_path_angle_deg(frame),
     )
     airborne = t_s < td.t_s if td.touched_down else np.ones(t_s.shape, dtype=bool)
     t_end_s = td.t_s if td.touched_down else (float(t_s[-1]) if t_s.size else NAN)

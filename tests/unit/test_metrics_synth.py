@@ -6,6 +6,7 @@ Other metrics test modules import the builders from here (pytest puts tests/unit
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -40,7 +41,9 @@ DEFAULT_STATE: dict[str, float | bool] = {
     "psi_deg": 90.0,
     "q_dps": 0.0,
     "vc_kts": 115.0,
-    "vt_fps": 195.0,
+    # the true airspeed at which the -10 ft/s command is a -3° path in calm air (the air-path
+    # angle asin(hdot_cmd / vt) makes the pitch reference theta_d with alpha_d)
+    "vt_fps": 10.0 / math.sin(math.radians(3.0)),
     "nz_g": 1.0,
     "qbar_psf": 45.0,
     "elevator_deg": 0.0,

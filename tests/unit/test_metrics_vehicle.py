@@ -377,7 +377,8 @@ def test_h_d_is_the_altitude_the_rate_commands_define() -> None:
 
 @pytest.mark.unit
 def test_theta_equilibrium_is_the_phase_trim() -> None:
-    """θ's equilibrium is γ_d + α_trim, α_trim the 20 s centred mean of α (the logged α_d is
+    """θ's equilibrium is γ_air,d + α_trim (γ_air,d = asin(ḣ_d / V_true), −3° here),
+    α_trim the 20 s centred mean of α (the logged α_d is
     the level-flight trim of the start): in a steady descent at α = 3.6 deg with α_d = 2.9 deg,
     θ = γ + α has no deviation; a 0.3 deg pitch wobble with α (the short period) has 0.3."""
     t = times(120.0)
@@ -389,6 +390,23 @@ def test_theta_equilibrium_is_the_phase_trim() -> None:
     )  # fmt: skip
     theta = compute_metrics(make_run({"A": frame})).vehicles["A"].variable("theta")
     assert theta.deviation == pytest.approx(0.3, abs=0.02)
+
+
+@pytest.mark.unit
+def test_theta_reference_is_the_air_path_angle_in_wind() -> None:
+    """Regression (2026-12-17, tenth session): γ_d is logged as the ground-path angle
+    atan(ḣ_d / V_g), as JSBSim's γ, but the pitch attitude is the air-path angle plus α. In a
+    15 kt headwind a -10 ft/s command at 191 ft/s true is a -3.0° path through the air and
+    -3.4° over the ground; θ = -3.0 + α has no deviation (built from γ_d it would read 0.4°),
+    while γ is judged against the logged ground-path γ_d."""
+    t = times(120.0)
+    frame = state_frame(
+        t, gamma_deg=-3.4, gamma_d_deg=-3.4, alpha_deg=3.6, alpha_d_deg=2.9, theta_deg=0.6,
+        flare=t >= 110.0,
+    )  # fmt: skip
+    vehicle = compute_metrics(make_run({"A": frame})).vehicles["A"]
+    assert vehicle.variable("theta").deviation == pytest.approx(0.0, abs=1e-9)
+    assert vehicle.variable("gamma").deviation == pytest.approx(0.0, abs=1e-9)
 
 
 @pytest.mark.unit
