@@ -12,7 +12,7 @@
      reads the coordinator's configuration once (its config is a frozen dataclass); its state
      (xi_ft, _sent, _latest, lost, _hdot_cmd, flare_targets) is read from the coordinator at
      every update and changed in place as the Python does, so the two paths can alternate.
-   .update(t_s, h_ft, vc_kts, x_m, vt_fps, td, coordinated, gear_h_ft, along_speed_fps,
+   .update(t_s, h_ft, vc_kts, x_m, ground_speed_fps, td, coordinated, gear_h_ft, along_speed_fps,
            flaring) -> list of Guidance, or NotImplemented (nothing done) where an input is
      not the usual (a list of exact floats of the team's size, xi_ft set): the Python runs.
 
@@ -27,7 +27,7 @@
 #include <math.h>
 #include <structmember.h>
 
-#define KERNEL_VERSION 1
+#define KERNEL_VERSION 2
 #define MAX_N 32
 
 static int slot_offset(PyObject *type, const char *cname, Py_ssize_t *offset)
@@ -86,7 +86,7 @@ typedef struct {
     double nbr_a[MAX_N][MAX_N];
     PyObject *nbr_name[MAX_N][MAX_N];
     double slot_m[MAX_N];
-    double dt_s, p_drop, max_xi_rate, kappa, tch, tan_gs, sin_gs, k_h, max_climb, max_descent,
+    double dt_s, p_drop, max_xi_rate, kappa, tch, tan_gs, k_h, max_climb, max_descent,
         max_accel, freeze_below, approach, k_x, k_v, max_delta;
 } Core;
 
@@ -201,7 +201,6 @@ static int Core_init(Core *C, PyObject *args, PyObject *kwds)
         }
     }
     if (get_double(coord, "dt_s", &C->dt_s) < 0 || get_double(coord, "_tan_gs", &C->tan_gs) < 0 ||
-        get_double(coord, "_sin_gs", &C->sin_gs) < 0 ||
         get_double(cfg, "drop_probability", &C->p_drop) < 0 ||
         get_double(cfg, "max_xi_rate_fps", &C->max_xi_rate) < 0 ||
         get_double(cfg, "kappa_per_s", &C->kappa) < 0 || get_double(cfg, "tch_ft", &C->tch) < 0 ||
@@ -373,7 +372,7 @@ static PyObject *Core_update(Core *C, PyObject *const *args, Py_ssize_t nargs)
         double h_cmd, ff;
         if (on_gs) {
             h_cmd = h_gs;
-            ff = -vt[i] * C->sin_gs;
+            ff = -vt[i] * C->tan_gs; /* vt[]: ground_speed_fps, along the lane */
         } else {
             h_cmd = xi[i];
             ff = xi_rate;

@@ -272,7 +272,6 @@ class Coordinator:
         self._offset_s = [config.time_offsets_s.get(name, 0.0) for name in names]
         #: per vehicle, its latched flare target (None until it flares)
         self.flare_targets: list[FlareTarget | None] = [None] * n
-        self._sin_gs = math.sin(math.radians(config.glideslope_deg))
         #: coordland/_coordination.c's Core: this update's bookkeeping after the touchdown
         #: predictions, and the /V/coordination rows' values, in C (the lines of step below
         #: are its reference); None where it is not built
@@ -288,7 +287,7 @@ class Coordinator:
         h_ft: list[float],
         vc_kts: list[float],
         x_m: list[float],
-        vt_fps: list[float],
+        ground_speed_fps: list[float],
         gear_h_ft: list[float] | None = None,
         along_speed_fps: list[float] | None = None,
         flaring: list[bool] | None = None,
@@ -320,7 +319,16 @@ class Coordinator:
             self.xi_ft = list(h_ft)
         if self.core is not None:  # what follows, in C (tests/unit/test_coordination_kernel.py)
             out = self.core.update(
-                t_s, h_ft, vc_kts, x_m, vt_fps, td, coordinated, gear_h_ft, along_speed_fps, flaring
+                t_s,
+                h_ft,
+                vc_kts,
+                x_m,
+                ground_speed_fps,
+                td,
+                coordinated,
+                gear_h_ft,
+                along_speed_fps,
+                flaring,
             )
             if out is not NotImplemented:
                 return out  # type: ignore[no-any-return]
@@ -364,7 +372,11 @@ class Coordinator:
             on_gs = h_gs <= xi[i]
             if on_gs:
                 h_cmd = h_gs
-                ff = -vt_fps[i] * self._sin_gs
+                # the glide slope is fixed over the ground: on it ḣ = -V_x tan γ_gs, V_x the
+                # ground speed along the lane (as systems/autoland.xml's own glide-slope law);
+                # before 2026-12-17 -V_true sin γ_gs, 1.3 ft/s too steep in 15 kt of headwind,
+                # which k_h = 0.1 /s turned into a steady 13 ft below the glide slope
+                ff = -ground_speed_fps[i] * self._tan_gs
             else:
                 h_cmd = xi[i]
                 ff = xi_rate
@@ -426,7 +438,7 @@ class Coordinator:
 
 
 #: coordland/_coordination.c (its KERNEL_VERSION)
-COORDINATION_KERNEL_VERSION = 1
+COORDINATION_KERNEL_VERSION = 2
 _core_module, _core_problem = compiled.load("coordland._coordination", COORDINATION_KERNEL_VERSION)
 
 

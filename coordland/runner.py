@@ -633,12 +633,13 @@ def _control_step(
 
 def _coordination_inputs(flights: list[Flight]) -> tuple[list[Any], ...]:
     """Coordinator.step's inputs after t_s from each flight's last state read: heights, airspeeds,
-    along-track positions, true airspeeds, main-gear heights (NaN once it stopped flying), ground
-    speeds along the lane and the flare flags."""
+    along-track positions, ground speeds along the lane (the glide slope's feed-forward),
+    main-gear heights (NaN once it stopped flying), ground speeds along the lane again (the
+    flare's) and the flare flags."""
     raws = [f.raw for f in flights]
     return (
         [r[V.I_H_AGL] for r in raws], [r[V.I_VC] for r in raws], [r[V.I_X] for r in raws],
-        [r[V.I_VT] for r in raws],
+        [r[V.I_VX] for r in raws],
         [r[V.I_GEAR_H] if f.status == STATUS_FLYING else math.nan for f, r in zip(flights, raws, strict=True)],
         [r[V.I_VX] for r in raws], [r[V.I_FLARE] > 0.5 for r in raws],
     )  # fmt: skip
@@ -646,7 +647,7 @@ def _coordination_inputs(flights: list[Flight]) -> tuple[list[Any], ...]:
 
 #: _coordination_inputs in C where the coordination kernel is built, else None
 _coordination_inputs_c = getattr(coordination_module._core_module, "inputs", None)
-_INPUT_INDICES = (V.I_H_AGL, V.I_VC, V.I_X, V.I_VT, V.I_GEAR_H, V.I_VX, V.I_FLARE)
+_INPUT_INDICES = (V.I_H_AGL, V.I_VC, V.I_X, V.I_VX, V.I_GEAR_H, V.I_VX, V.I_FLARE)
 
 
 def log_guidance(

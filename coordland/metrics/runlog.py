@@ -25,6 +25,7 @@ STATE_COLUMNS_USED: tuple[str, ...] = (
     "theta_deg",
     "q_dps",
     "vc_kts",
+    "vt_fps",  # with hdot_cmd_fps, the air-path angle of theta's reference
     "nz_g",
     "elevator_deg",
     "tvc_deg",

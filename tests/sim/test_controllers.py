@@ -225,16 +225,19 @@ def test_the_lift_loop_holds_the_lift_through_a_horizontal_gust_in_the_flare(
     assert shipped["landed"] == "True" and float(shipped["sink_rate_fps"]) < 6.0
 
 
-@pytest.mark.parametrize("name", ["fuzzy", "smc"])
-def test_in_a_headwind_the_gamma_reference_is_the_path_the_vehicle_flies(
-    name: str, tmp_path
-) -> None:  # type: ignore[no-untyped-def]
-    """Regression (2026-12-17, tenth session): the references made γ_d = asin(ḣ_d / V_true),
-    an air-path angle, while JSBSim's flight-path/gamma-deg, what every controller compares it
-    with, is atan(ḣ / V_g), the path over the ground
-    (tests/sim/test_aircraft.py::test_jsbsim_gamma_is_the_ground_path_angle_not_the_air_path_angle).
-    In a steady 15 kt headwind a vehicle on its glide path (ḣ = ḣ_d) then read a γ error of
-    about -0.35° that was not there. Now γ_d = atan(ḣ_d / V_g): flying ḣ_d is flying γ_d."""
+def test_in_a_headwind_the_references_are_the_path_over_the_ground(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """Regression (2026-12-17, tenth session), two references that mixed the air and the
+    ground path, flown in a steady 15 kt headwind (fuzzy, the default scenario):
+
+    * γ_d was asin(ḣ_d / V_true), an air-path angle, while JSBSim's flight-path/gamma-deg, what
+      every controller compares it with, is atan(ḣ / V_g), the path over the ground
+      (tests/sim/test_aircraft.py::test_jsbsim_gamma_is_the_ground_path_angle_not_the_air_path_angle).
+      On the glide path (ḣ = ḣ_d) the fuzzy controller read a steady γ error of -0.34° that was
+      not there. Now γ_d = atan(ḣ_d / V_g): its e_γ is what its e_ḣ is, a few thousandths.
+    * The glide slope's feed-forward was -V_true sin γ_gs, 1.3 ft/s steeper than the
+      -V_x tan γ_gs (V_x the ground speed along the lane) that holds a path fixed over the
+      ground; the guidance's k_h = 0.1 /s turned it into a steady 12-14 ft below the glide
+      slope. Now every vehicle holds it within a foot."""
     from coordland.log.reader import read_topic
     from coordland.montecarlo.inject import wind_ned_fps
     from coordland.runner import RunOptions, run_scenario
@@ -242,21 +245,21 @@ def test_in_a_headwind_the_gamma_reference_is_the_path_the_vehicle_flies(
     sc = load_scenario(resolve_scenario_path(None, SCRIPTS), SCRIPTS)
     north, east = wind_ned_fps(15.0, sc.runway.heading_deg)  # from straight ahead
     wind = (("atmosphere/wind-north-fps", north), ("atmosphere/wind-east-fps", east))
-    path = tmp_path / f"{name}_headwind.mcap"
-    make = controller_factory(name, ControllerOptions())
-    run_scenario(sc, make, name, RunOptions(path, duration_s=60.0, properties=wind))
-    state = read_topic(path, "/a1/state")
-    # a1 climbs to its coordination height and then descends: both signs of ḣ
-    steady = state[
-        (state["t_s"] > 5.0)
-        & (state["flare"] < 0.5)
-        & ((state["hdot_fps"] - state["hdot_cmd_fps"]).abs() < 0.15)
-    ]
-    assert len(steady) > 300, "long stretches flown on the ḣ command"
-    assert steady["hdot_fps"].max() > 8.0 and steady["hdot_fps"].min() < -8.0
-    error = (steady["gamma_deg"] - steady["gamma_d_deg"]).abs().to_numpy(dtype=float)
-    air = np.degrees(np.arcsin(steady["hdot_cmd_fps"] / steady["vt_fps"]))
-    air_error = (steady["gamma_deg"] - air).abs().to_numpy(dtype=float)
-    assert np.median(air_error) > 0.3  # the old reference's mismatch at this wind (0.4-0.7°)
-    # 0.15 ft/s of ḣ error is 0.05° of γ at 170 ft/s over the ground
-    assert np.median(error) < 0.04 and np.percentile(error, 95) < 0.07
+    path = tmp_path / "fuzzy_headwind.mcap"
+    make = controller_factory("fuzzy", ControllerOptions())
+    run_scenario(sc, make, "fuzzy", RunOptions(path, properties=wind))
+    for vehicle in ("a1", "a2", "a3"):
+        state = read_topic(path, f"/{vehicle}/state").set_index("t_s")
+        tel = read_topic(path, f"/{vehicle}/controller").set_index("t_s")
+        rows = state.index[(state.index > 100.0) & (state["flare"] < 0.5)].intersection(tel.index)
+        assert len(rows) > 2000, "the glide slope, long before the flare"
+        s = state.loc[rows]
+        descending = s["hdot_cmd_fps"] < -5.0
+        assert descending.mean() > 0.9
+        air = np.degrees(np.arcsin(s["hdot_cmd_fps"] / s["vt_fps"]))
+        # the old reference's mismatch at this wind on the -3° path
+        assert (s["gamma_deg"] - air)[descending].median() < -0.25
+        e_gamma = tel.loc[rows, "e_gamma_deg"].abs()
+        assert e_gamma.median() < 0.02 and e_gamma.quantile(0.95) < 0.05
+        # on the glide slope: its height, not 13 ft below it
+        assert abs((s["h_agl_ft"] - s["h_ref_ft"]).median()) < 1.5

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
 from coordland.coordination import (
@@ -76,6 +78,30 @@ def test_glide_path_caps_the_team_altitude() -> None:
     assert 2100 < h_gs < 2130  # 50 ft + 12 km * tan 3 deg
     assert g[0].on_glideslope and g[0].h_cmd_ft == pytest.approx(h_gs)
     assert not g[2].on_glideslope and g[2].h_cmd_ft == 1200.0
+
+
+def test_on_the_glide_slope_in_a_headwind_the_command_holds_the_path_over_the_ground() -> None:
+    """Regression (2026-12-17, tenth session): the glide slope's feed-forward was
+    -V_true sin γ_gs, but the slope is fixed over the ground, so a vehicle on it sinks at
+    -V_x tan γ_gs with V_x its ground speed along the lane. With 25 ft/s of headwind the old
+    feed-forward was 1.3 ft/s too steep and k_h = 0.1 /s held the vehicles 13 ft below the
+    slope. Point masses that fly the command exactly, at 194 ft/s true and 169 over the ground,
+    now stay on it."""
+    coord = Coordinator(CoordinationConfig(), NAMES, 2, DT)
+    ground_fps = 194.0 - 25.0
+    x = [-9000.0, -9200.0, -9400.0]
+    h = [coord.glideslope_h_ft(xi) for xi in x]
+    for k in range(int(60.0 / DT)):
+        g = coord.step(k * DT, h, [115.0] * 3, x, [ground_fps] * 3)
+        for i in range(3):
+            h[i] += g[i].hdot_cmd_fps * DT
+            x[i] += ground_fps * 0.3048 * DT
+    for i in range(3):
+        assert g[i].on_glideslope
+        assert h[i] - coord.glideslope_h_ft(x[i]) == pytest.approx(0.0, abs=0.5)
+        assert g[i].hdot_cmd_fps == pytest.approx(
+            -ground_fps * math.tan(math.radians(3.0)), abs=0.05
+        )
 
 
 def test_drops_are_seeded_and_delay_holds_old_messages() -> None:

@@ -42,6 +42,9 @@ def _state(rng: np.random.Generator) -> list[float]:
     raw[V.I_ALPHA] = rng.uniform(-2.0, 12.0)
     raw[V.I_VC] = rng.uniform(90.0, 140.0)
     raw[V.I_VT] = float(rng.choice([0.5, rng.uniform(150.0, 250.0)]))
+    # the ground speed γ_d is made from (atan2): zero, a flying speed, or nearly zero (a
+    # headwind as strong as the airspeed); never negative (JSBSim's is a sqrt)
+    raw[V.I_VG] = float(rng.choice([0.0, rng.uniform(120.0, 260.0), rng.uniform(0.0, 5.0)]))
     raw[V.I_Y] = rng.normal(0.0, 10.0)
     raw[V.I_H_AGL] = rng.uniform(0.0, 2500.0)
     raw[V.I_WOW] = 0.0
