@@ -138,7 +138,7 @@ class SteadyDescentWindow:
         computed and reported. True: the earlier reading, from the capture (or the fallback).
     alpha_trim_span_s
         Width of the centred moving mean of α that estimates the trim angle of attack of the
-        current flight phase, for θ's equilibrium γ_d + α_trim: 20 s, project choice (longer
+        current flight phase, for θ's equilibrium γ_air,d + α_trim (γ_air,d = asin(ḣ_d / V_true)): 20 s, project choice (longer
         than the short period and the coordination manoeuvres' transients, shorter than a
         phase). The logged α_d is the level-flight trim of the start, not the descent's.
     final_span_s
@@ -204,7 +204,7 @@ class MetricsConfig:
     sample to the window end: overshoot beyond the reference's own peak, rise-time lag behind
     the reference, final error, all relative to the manoeuvre's size), "tracking" (the
     tracking error x - x_ref of every variable with a logged reference, gamma, hdot, h, alpha,
-    and of theta against theta_d = gamma_d + alpha_d; the coordination layer shapes the
+    and of theta against theta_d = gamma_air_d + alpha_d; the coordination layer shapes the
     references, and "final" would measure the reference's own manoeuvre, not the controller)
     or "final" (each variable from its start value toward its final reference; h as its
     tracking error)."""

@@ -99,7 +99,7 @@ class VariableSpec:
     reference: str  # a state column, "const:<value>" or "window_mean"
     error_form: bool  # True: step metrics of the tracking error (reference keeps moving)
     #: reference of the step metrics in "tracking" mode when ``reference`` is not logged: a
-    #: state column or a sum "a+b" of state columns (θ: θ_d = γ_d + α_d, wings level)
+    #: state column or a sum "a+b" of state columns (θ: θ_d = γ_air,d + α_d, wings level)
     tracking_reference: str = ""
 
     @property

@@ -97,7 +97,8 @@ def departures(fuzzy: Path | None = None, smc: Path | None = None) -> dict[str, 
         "(not among the paper's nine parameters): " + _smc_fixed(smc) + ".",
         "D5": 'Table 2 reading (docs/metrics.md). X_ḣ\'s "m" read as m/s; deviations over the whole '
         "mission from the first sample to the flare, against h_d = h(t0) + ∫ḣ_d dt (not the "
-        "consensus altitude) and θ_d = γ_d + the phase's trim α; PO, TR and SSE measured on the "
+        "consensus altitude) and θ_d = asin(ḣ_d/V_true) + the phase's trim α (the air-path angle; γ "
+        "against γ_d = atan(ḣ_d/V_g), the ground path JSBSim's γ measures); PO, TR and SSE measured on the "
         "coordination manoeuvre (PO beyond the reference's own peak, TR after the reference's, "
         "SSE relative to the step); touchdown criteria (sink ≤ 6 ft/s, 60.96–822.96 m past the "
         "threshold, ≤ 10 m off the centreline) added as constraints (docs/tuning.md).",

@@ -137,7 +137,8 @@ def test_state_round_trip() -> None:
 
 
 # -- the optional flare loop (flare_gamma_direct) -------------------------------------------
-# In the flare the γ command comes straight from the flare law's ḣ command, γ_c = asin(ḣ_d / V),
+# In the flare the γ command comes straight from the flare law's ḣ command, γ_c = γ_d =
+# atan(ḣ_d / V_g),
 # and the γ surface runs flare_gamma_gain times faster; everywhere else, and with the option
 # off, the cascade of Eq. 18 flies unchanged (docs/controllers.md, "The SMC's flare loop").
 # Found in the fifth session's turbulence campaigns: the cascade's ḣ surface integrates a
