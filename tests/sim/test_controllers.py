@@ -199,15 +199,39 @@ def test_the_fuzzy_damper_has_the_authority_to_stop_a_pitch_oscillation_in_the_f
     (q +12 -> -20 deg/s, θ 7.5 -> -4.5°) and crashed at 12.1 ft/s: the pitch damper's share,
     k_q q = 0.7 x 20 = 14°, was pinned at its 5° bound. With the bound at 8°
     (controllers/data/fuzzy_default.json) a1 lands; in calm air the bound is never reached.
-    Both arms fly without the lift loop, which came later (eighth session) and lands this
-    draw with either bound."""
+    Since the tenth session's guidance fixes that draw flies another path and lands with either
+    bound, so the oscillation is started here on purpose: calm air and one 15 kt updraft
+    (a 1.2 s 1-cosine gust) 3 s before touchdown. With the 5° bound the damper sits on it for
+    over a second, q swings ±20 deg/s and a1 lands hard; with 8° it lands. Both arms fly
+    without the lift loop (eighth session), as the story did."""
+    import csv
+
+    from coordland.cli import main
+
     no_lift = ["damper", "integral", "alpha_filter"]
-    shipped = _fuzzy_file(tmp_path, "no_lift", enabled=no_lift)
-    old = _fuzzy_file(tmp_path, "damper5", enabled=no_lift, damper_limit_deg=5.0)
-    bound5 = _mc_row(tmp_path, "bound5", 75, 3, 2, "a1", old)
-    bound8 = _mc_row(tmp_path, "bound8", 75, 3, 2, "a1", shipped)
-    assert bound5["landed"] == "False" and float(bound5["sink_rate_fps"]) > 10.0
-    assert bound8["landed"] == "True" and float(bound8["sink_rate_fps"]) < 6.0
+    rows = {}
+    for label, extra in (("bound5", {"damper_limit_deg": 5.0}), ("bound8", {})):
+        params = _fuzzy_file(tmp_path, label, enabled=no_lift, **extra)
+        campaign = tmp_path / f"{label}.toml"
+        campaign.write_text(
+            '[campaign]\nscenario = "three_ship"\ncontrollers = ["fuzzy"]\nruns = 1\n'
+            f'seed = 2\nparams = {{ fuzzy = "{params}" }}\n\n[dispersions]\n'
+            "gust_vertical_kts = -15.0\ngust_start_s = 203.5\ngust_length_s = 1.2\n",
+            encoding="utf-8",
+        )
+        out = tmp_path / label
+        code = main(["mc", "--campaign", str(campaign), "--workers", "1", "--out", str(out),
+                     "--no-progress"])  # fmt: skip
+        assert code in (0, 1)  # 1: a landing outside the criteria
+        with open(out / "mc_runs.csv") as f:
+            rows[label] = next(r for r in csv.DictReader(f) if r["vehicle"] == "a1")
+        from coordland.log.reader import read_topic
+
+        tel = read_topic(out / rows[label]["log"], "/a1/controller")
+        rows[label]["damper_max"] = float(tel["damper_deg"].abs().max())
+    assert rows["bound5"]["landed"] == "False" and float(rows["bound5"]["sink_rate_fps"]) > 6.5
+    assert rows["bound5"]["damper_max"] == pytest.approx(5.0)
+    assert rows["bound8"]["landed"] == "True" and float(rows["bound8"]["sink_rate_fps"]) < 6.0
 
 
 def test_the_lift_loop_holds_the_lift_through_a_horizontal_gust_in_the_flare(
