@@ -637,11 +637,11 @@ def _coordination_inputs(flights: list[Flight]) -> tuple[list[Any], ...]:
     main-gear heights (NaN once it stopped flying), ground speeds along the lane again (the
     flare's) and the flare flags."""
     raws = [f.raw for f in flights]
+    along = [r[V.I_VX] for r in raws]  # read-only in the coordinator: one list for both uses
     return (
-        [r[V.I_H_AGL] for r in raws], [r[V.I_VC] for r in raws], [r[V.I_X] for r in raws],
-        [r[V.I_VX] for r in raws],
+        [r[V.I_H_AGL] for r in raws], [r[V.I_VC] for r in raws], [r[V.I_X] for r in raws], along,
         [r[V.I_GEAR_H] if f.status == STATUS_FLYING else math.nan for f, r in zip(flights, raws, strict=True)],
-        [r[V.I_VX] for r in raws], [r[V.I_FLARE] > 0.5 for r in raws],
+        along, [r[V.I_FLARE] > 0.5 for r in raws],
     )  # fmt: skip
 
 

@@ -138,9 +138,9 @@ class SteadyDescentWindow:
         computed and reported. True: the earlier reading, from the capture (or the fallback).
     alpha_trim_span_s
         Width of the centred moving mean of α that estimates the trim angle of attack of the
-        current flight phase, for θ's equilibrium γ_air,d + α_trim (γ_air,d = asin(ḣ_d / V_true)): 20 s, project choice (longer
-        than the short period and the coordination manoeuvres' transients, shorter than a
-        phase). The logged α_d is the level-flight trim of the start, not the descent's.
+        current flight phase, for θ's equilibrium γ_air,d + α_trim (γ_air,d = asin(ḣ_d /
+        V_true)): 20 s, project choice (longer than the short period and the coordination
+        manoeuvres' transients, shorter than a phase). The logged α_d is the level-flight trim of the start, not the descent's.
     final_span_s
         The last 5 s of the step-response span (start to window end) give the final value
         used for the steady-state error (averaging out chattering). Project choice.

@@ -335,8 +335,8 @@ def alpha_trim_deg(frame: pd.DataFrame, span_s: float, before_end: np.ndarray) -
 def air_path_angle_deg(frame: pd.DataFrame) -> FloatArray:
     """The air-path angle of the commanded climb rate, asin(ḣ_cmd / V_true) (deg): with the
     angle of attack it makes the pitch attitude, θ = γ_air + α, wings level and without
-    sideslip. The logged γ_d is the ground-path angle atan(ḣ_d / V_g), as JSBSim's γ; the two
-    agree in calm air."""
+    sideslip. The logged γ_d is the ground-path angle atan(ḣ_d / V_g), as JSBSim's γ; in calm
+    air the two agree where ḣ = ḣ_d."""
     ratio = _col(frame, "hdot_cmd_fps") / np.maximum(_col(frame, "vt_fps"), 1.0)
     return np.degrees(np.arcsin(np.clip(ratio, -1.0, 1.0)))
 
